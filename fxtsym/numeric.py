@@ -1,0 +1,68 @@
+"""Float64 NumPy evaluation of the scalar functions, through their safe CasADi form.
+
+The public functions :func:`fxtsym.tau`, :func:`fxtsym.phi` and :func:`fxtsym.h`
+accept floats or array-likes and return float64 arrays of the same shape.  They
+evaluate exactly the CasADi expressions that code generation emits, so the
+accuracy tests against mpmath also cover the generated kernels.
+"""
+from __future__ import annotations
+
+import functools
+import math
+
+import casadi as ca
+import numpy as np
+
+from . import scalar as S
+from .errors import InputError
+
+__all__ = ["tau", "phi", "h", "scalar_function", "check_lambda"]
+
+
+def check_lambda(lam, name: str = "lam") -> float:
+    """Return ``lam`` as a float if it is a positive finite number, else raise InputError."""
+    try:
+        val = float(lam)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}={lam!r} is not a number; it must be a positive finite number") from None
+    if not math.isfinite(val) or val <= 0:
+        raise InputError(f"{name}={val!r} breaks the rule: must be a positive finite number")
+    return val
+
+
+@functools.lru_cache(maxsize=None)
+def scalar_function(name: str, precision: str = "double") -> ca.Function:
+    """CasADi Function ``fxt_<name>(x, lam) -> y`` for name in {tau, phi, h}."""
+    backend = {"double": S.CASADI_DOUBLE, "float": S.CASADI_FLOAT}[precision]
+    fn = {"tau": S.tau, "phi": S.phi, "h": S.h}[name]
+    x = ca.SX.sym("x")
+    lam = ca.SX.sym("lam")
+    return ca.Function(f"fxt_{name}", [x, lam], [fn(x, lam, backend)], ["x", "lam"], ["y"])
+
+
+def _evaluate(name: str, x, lam) -> np.ndarray:
+    lam = check_lambda(lam)
+    arr = np.asarray(x, dtype=np.float64)
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)].flat[0]
+        raise InputError(f"x contains {bad!r}; the scalar functions are defined for finite real x")
+    flat = arr.reshape(1, -1)
+    if flat.size == 0:
+        return np.zeros(arr.shape)
+    out = np.asarray(scalar_function(name)(flat, lam), dtype=np.float64)
+    return out.reshape(arr.shape)
+
+
+def tau(x, lam) -> np.ndarray:
+    """tau(x, lambda) of (5) (reconstructed), elementwise; saturates at +-DBL_MAX."""
+    return _evaluate("tau", x, lam)
+
+
+def phi(x, lam) -> np.ndarray:
+    """phi_lambda(x) of (11) = d tau/dx, elementwise; phi(0) = 1/tanh(1)."""
+    return _evaluate("phi", x, lam)
+
+
+def h(s, lam) -> np.ndarray:
+    """h(s) = |s|^(lambda tanh(s^2)) of (21), elementwise; h(0) = 1."""
+    return _evaluate("h", s, lam)
