@@ -1,0 +1,193 @@
+"""The complete quadrotor controller of Section III as one discrete-time step function.
+
+One call of ``quav_step(params, state, setpoint, meas, dt) -> (state_next, command)`` runs,
+in this order (all symbols as in the paper):
+
+1. e_p, e_v (35) from the measurement and the setpoint; R_b from the normalised quaternion.
+2. The differentiator's estimate of e_p' (see :mod:`.differentiator`).
+3. beta(t), beta'(t) of (15), t = time since reset.
+4. u0 and s: (20) applied to (42)-(43) (:func:`.position.position_law`), or (44) as printed.
+5. R_df from the filter state u_f and psi_d (37), u = R_df R_b' u0 (39), thrust f = m|u|.
+6. u_f' = -gamma (u_f - u) (40) and omega_d = vee(R_df' R_df') exactly along (40).
+7. omega_d': backward difference of omega_d, low-pass filtered (cut-off ``omega_d_dot_cutoff``;
+   0 gives omega_d' = 0).  The paper does not say how omega_d' is obtained; this is the choice.
+8. R_e, e_omega, q_e (45)-(49), s_omega (50), tau0 (52), torque (51).
+9. State update: t += dt, u_f by the exact discretisation of (40), the differentiator, omega_d.
+
+On the first call after reset (``initialized = 0``) the differentiator starts at z0 = e_p and
+omega_d' = 0.  The controller is meant to be called at a fixed rate 1/dt (the scenario's
+``control_rate``), with the command held constant in between (zero-order hold).
+
+Everything is a CasADi SX expression; :data:`LAYOUT` fixes the order of every vector, so the
+C structs in generated/ and the Python side agree by construction.
+"""
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+from .. import scalar as S
+from ..so3 import quat_normalize, quat_to_rot
+from . import attitude, desired, differentiator, position
+
+__all__ = ["LAYOUT", "size", "build_step", "build_reset", "default_params", "unpack", "pack"]
+
+LAYOUT = {
+    "params": [
+        ("mass", 1), ("gravity", 1), ("inertia", 9),
+        ("lambda_x1", 1), ("lambda_s", 1), ("k_s1", 1), ("K_s", 3),
+        ("beta_m", 1), ("beta_M", 1), ("lambda_beta", 1),
+        ("lambda_omega", 1), ("k_eps", 1), ("gamma", 1), ("K0", 3),
+        ("diff_L", 1), ("diff_lambda0", 1), ("diff_lambda1", 1), ("diff_velocity_aided", 1),
+        ("omega_d_dot_cutoff", 1),
+    ],
+    "state": [
+        ("t", 1), ("u_f", 3), ("z0", 3), ("z1", 3), ("omega_d_prev", 3), ("omega_d_dot", 3), ("initialized", 1),
+    ],
+    "setpoint": [("p_d", 3), ("v_d", 3), ("a_d", 3), ("psi_d", 1), ("psi_d_dot", 1)],
+    "meas": [("p", 3), ("v", 3), ("q", 4), ("omega", 3)],
+    "command": [
+        ("thrust", 1), ("torque", 3), ("s", 3), ("s_omega", 3), ("e_p", 3), ("e_v", 3),
+        ("e_p_dot_hat", 3), ("q_e", 4), ("e_omega", 3), ("omega_d", 3),
+    ],
+}
+
+#: units of each field, for the generated documentation
+UNITS = {
+    "mass": "kg", "gravity": "m/s^2", "inertia": "kg m^2 (row-major 3x3)", "lambda_beta": "1/s", "gamma": "rad/s",
+    "omega_d_dot_cutoff": "rad/s", "t": "s", "u_f": "m/s^2", "z0": "m", "z1": "m/s", "omega_d_prev": "rad/s",
+    "omega_d_dot": "rad/s^2", "p_d": "m", "v_d": "m/s", "a_d": "m/s^2", "psi_d": "rad", "psi_d_dot": "rad/s",
+    "p": "m", "v": "m/s", "q": "unit quaternion, scalar first", "omega": "rad/s (body)", "thrust": "N",
+    "torque": "N m (body)", "e_p": "m", "e_v": "m/s", "e_p_dot_hat": "m/s", "e_omega": "rad/s",
+    "omega_d": "rad/s (desired frame)", "diff_L": "bound of the differentiated signal's 2nd derivative",
+    "diff_velocity_aided": "1: velocity-aided, 0: plain", "initialized": "0 after reset, 1 after the first step",
+}
+
+
+def size(kind: str) -> int:
+    return sum(n for _, n in LAYOUT[kind])
+
+
+def unpack(kind: str, vec):
+    """Split a vector (SX or NumPy) into a dict of its fields."""
+    out, i = {}, 0
+    for name, n in LAYOUT[kind]:
+        out[name] = vec[i:i + n] if n > 1 else vec[i]
+        i += n
+    return out
+
+
+def pack(kind: str, fields: dict):
+    """Concatenate fields into the vector of ``kind`` (SX)."""
+    return ca.vertcat(*[fields[name] for name, _ in LAYOUT[kind]])
+
+
+def _backend(precision):
+    return {"double": S.CASADI_DOUBLE, "float": S.CASADI_FLOAT}[precision]
+
+
+def _step_expressions(P, X, SP, Y, dt, law, B):
+    M = ca.reshape(P["inertia"], 3, 3).T
+    qn = quat_normalize(Y["q"])
+    R_b = quat_to_rot(qn)
+    e_p, e_v = position.error_system(Y["p"], Y["v"], SP["p_d"], SP["v_d"])
+
+    first = X["initialized"] < 0.5
+    aided = P["diff_velocity_aided"] > 0.5
+    known = ca.if_else(aided, e_v, ca.DM.zeros(3))
+    z0 = ca.if_else(first, e_p, X["z0"])
+    z1 = ca.if_else(first, ca.if_else(aided, ca.DM.zeros(3), e_v), X["z1"])
+    e_p_dot = differentiator.differentiator_output(z1, known)
+
+    t = X["t"]
+    law_fn = {"derived": position.position_law, "paper44": position.position_law_paper44}[law]
+    u0, s = law_fn(e_p, e_p_dot, SP["a_d"], t, _Gains(P), P["K_s"], P["gravity"], B)
+
+    u_f = X["u_f"]
+    R_df = desired.desired_attitude(u_f, SP["psi_d"])
+    u, thrust = desired.desired_input(u0, R_df, R_b, P["mass"])
+    u_f_dot = desired.filter_rate(u_f, u, P["gamma"])
+    omega_d = desired.desired_angular_velocity(u_f, u_f_dot, SP["psi_d"], SP["psi_d_dot"])
+
+    alpha = 1 - ca.exp(-P["omega_d_dot_cutoff"] * dt)
+    raw = (omega_d - X["omega_d_prev"]) / dt
+    omega_d_dot = ca.if_else(first, ca.DM.zeros(3), X["omega_d_dot"] + alpha * (raw - X["omega_d_dot"]))
+
+    R_e, q_e, e_omega = attitude.attitude_error(R_df, R_b, Y["omega"], omega_d)
+    torque, s_omega = attitude.attitude_law(M, Y["omega"], R_e, q_e, e_omega, omega_d, omega_d_dot,
+                                            P["k_eps"], P["K0"], P["lambda_omega"], B)
+
+    z0n, z1n = differentiator.differentiator_step(z0, z1, e_p, known, dt, P["diff_L"], P["diff_lambda0"],
+                                                  P["diff_lambda1"])
+    state_next = pack("state", {
+        "t": t + dt, "u_f": desired.filter_step(u_f, u, P["gamma"], dt), "z0": z0n, "z1": z1n,
+        "omega_d_prev": omega_d, "omega_d_dot": omega_d_dot, "initialized": 1,
+    })
+    command = pack("command", {
+        "thrust": thrust, "torque": torque, "s": s, "s_omega": s_omega, "e_p": e_p, "e_v": e_v,
+        "e_p_dot_hat": e_p_dot, "q_e": q_e, "e_omega": e_omega, "omega_d": omega_d,
+    })
+    return state_next, command
+
+
+class _Gains:
+    """Position gains read from the parameter vector."""
+
+    def __init__(self, P):
+        for n in ("k_s1", "lambda_s", "lambda_x1", "beta_m", "beta_M", "lambda_beta"):
+            setattr(self, n, P[n])
+
+
+def build_step(scenario=None, precision: str = "double", law: str | None = None) -> ca.Function:
+    """The CasADi Function ``quav_step(params, state, setpoint, meas, dt) -> (state_next, command)``.
+
+    ``law`` defaults to the scenario's ``position.law`` ("derived" if no scenario is given);
+    "paper44" builds the step with (44) as printed.
+    """
+    if law is None:
+        law = scenario.position.law if scenario is not None else "derived"
+    if law not in ("derived", "paper44"):
+        raise ValueError(f"law={law!r}: must be 'derived' or 'paper44'")
+    p = ca.SX.sym("params", size("params"))
+    x = ca.SX.sym("state", size("state"))
+    sp_ = ca.SX.sym("setpoint", size("setpoint"))
+    y = ca.SX.sym("meas", size("meas"))
+    dt = ca.SX.sym("dt")
+    xn, cmd = _step_expressions(unpack("params", p), unpack("state", x), unpack("setpoint", sp_),
+                                unpack("meas", y), dt, law, _backend(precision))
+    name = "quav_step" if law == "derived" else "quav_step_paper44"
+    return ca.Function(name, [p, x, sp_, y, dt], [xn, cmd], ["params", "state", "setpoint", "meas", "dt"],
+                       ["state_next", "command"], {"cse": True})
+
+
+def build_reset(scenario=None, precision: str = "double") -> ca.Function:
+    """``quav_reset(params) -> state``: t = 0, u_f = g e3 (hover), differentiator and omega_d' cleared."""
+    p = ca.SX.sym("params", size("params"))
+    P = unpack("params", p)
+    x = pack("state", {"t": 0, "u_f": ca.vertcat(0, 0, P["gravity"]), "z0": ca.DM.zeros(3), "z1": ca.DM.zeros(3),
+                       "omega_d_prev": ca.DM.zeros(3), "omega_d_dot": ca.DM.zeros(3), "initialized": 0})
+    return ca.Function("quav_reset", [p], [x], ["params"], ["state"])
+
+
+def default_params(scenario) -> dict:
+    """The parameter fields of a scenario: {field: [floats]} in LAYOUT order."""
+    v, pg, ag, dg = scenario.vehicle, scenario.position, scenario.attitude, scenario.differentiator
+    vals = {
+        "mass": [v.mass], "gravity": [v.gravity], "inertia": [x for row in v.inertia for x in row],
+        "lambda_x1": [pg.lambda_x1], "lambda_s": [pg.lambda_s], "k_s1": [pg.k_s1], "K_s": list(pg.K_s),
+        "beta_m": [pg.beta_m], "beta_M": [pg.beta_M], "lambda_beta": [pg.lambda_beta],
+        "lambda_omega": [ag.lambda_omega], "k_eps": [ag.k_eps], "gamma": [ag.gamma], "K0": list(ag.K0),
+        "diff_L": [dg.L], "diff_lambda0": [dg.lambda0], "diff_lambda1": [dg.lambda1],
+        "diff_velocity_aided": [1.0 if dg.kind == "levant_velocity_aided" else 0.0],
+        "omega_d_dot_cutoff": [ag.omega_d_dot_cutoff],
+    }
+    assert [k for k, _ in LAYOUT["params"]] == list(vals), "default_params out of step with LAYOUT"
+    for (k, n) in LAYOUT["params"]:
+        assert len(vals[k]) == n and all(math.isfinite(x) for x in vals[k]), k
+    return vals
+
+
+def params_vector(scenario):
+    """The scenario's parameters as one flat list (LAYOUT order)."""
+    return [x for k, _ in LAYOUT["params"] for x in default_params(scenario)[k]]
