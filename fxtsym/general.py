@@ -125,9 +125,18 @@ def _prove_g_nonzero(g_expr, name, box):
         return "constant"
     if g_expr.is_positive or g_expr.is_negative:
         return "proved"
-    sq = sp.simplify(g_expr**2)
-    if sq.is_positive:
-        return "proved"
+    free = sorted(g_expr.free_symbols, key=lambda s: s.name)
+    if len(free) == 1:
+        try:
+            zeros = sp.solveset(g_expr, free[0], sp.Reals)
+        except (NotImplementedError, ValueError, TypeError):
+            zeros = None
+        if zeros is sp.S.EmptySet:
+            return "proved"
+        if isinstance(zeros, sp.FiniteSet) or (zeros is not None and isinstance(zeros, (sp.Union, sp.ImageSet))):
+            pt = next(iter(zeros)) if isinstance(zeros, sp.FiniteSet) else zeros
+            raise PlantError(f"{name}: g(x) = {g_expr} vanishes at {free[0].name} in {pt}; "
+                             f"(13) needs g(x) != 0 for all x")
     xs = (Plant.X1, Plant.X2)
     return _sample_g_nonzero(lambda a, b: sympy_to_casadi(g_expr, xs, (a, b)), name, box)
 
@@ -196,9 +205,10 @@ def sliding_variable_function(B=S.CASADI_DOUBLE) -> ca.Function:
     """CasADi Function ``sliding_variable_14(x1, x1_dot, t, <gains>) -> s``."""
     x1, x1d, t = ca.SX.sym("x1"), ca.SX.sym("x1_dot"), ca.SX.sym("t")
     G = _SymGains()
+    names = ["lambda_x1", "beta_m", "beta_M", "lambda_beta"]
     s = sliding_variable(x1, x1d, t, G, B)
-    return ca.Function("sliding_variable_14", [x1, x1d, t] + G.syms(), [s],
-                       ["x1", "x1_dot", "t"] + _GAIN_NAMES, ["s"])
+    return ca.Function("sliding_variable_14", [x1, x1d, t] + [getattr(G, n) for n in names], [s],
+                       ["x1", "x1_dot", "t"] + names, ["s"])
 
 
 def control_law_function(plant: Plant, B=S.CASADI_DOUBLE) -> ca.Function:

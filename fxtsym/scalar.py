@@ -27,6 +27,7 @@ The backend primitives are deliberately few and each has an exact meaning:
 ``log0(a)``        log(a) for a > 0; at a = 0 any finite value (it is only ever
                    multiplied by a factor that vanishes there)
 ``sat(v)``         min(v, big) for v >= 0 (identity in SymPy)
+``vec(items)``     a column vector
 
 Reconstruction of (5).  The extracted text prints
 ``sign(x) tanh(|x|^(1/2))/tanh(1) |x|^(1/2) (1 - 2^(tanh(x^2)/tanh(1))) |x|^(lambda tanh(x^2))``,
@@ -105,6 +106,9 @@ class SympyBackend:
     def expm1(self, y):
         return sp.exp(y) - 1
 
+    def vec(self, items):
+        return sp.Matrix(items)
+
 
 @dataclass(frozen=True)
 class CasadiBackend:
@@ -157,6 +161,9 @@ class CasadiBackend:
 
     def expm1(self, y):
         return ca.expm1(y)
+
+    def vec(self, items):
+        return ca.vertcat(*items)
 
 
 SYMPY = SympyBackend()

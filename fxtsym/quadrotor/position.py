@@ -16,8 +16,6 @@ kept for comparison.  The two differ in two places (named in ``tests/test_positi
 """
 from __future__ import annotations
 
-import casadi as ca
-
 from .. import scalar as S
 from ..general import law20
 
@@ -51,7 +49,7 @@ def position_law(e_p, e_p_dot, a_d, t, gains, K_s, gravity, B=S.CASADI_DOUBLE):
         u_i, s_i = law20(f_i, 1, e_p[i], e_p_dot[i], t, _G(gains, K_s[i]), B)
         u0.append(u_i)
         s.append(s_i)
-    return ca.vertcat(*u0), ca.vertcat(*s)
+    return B.vec(u0), B.vec(s)
 
 
 def position_law_paper44(e_p, e_p_dot, a_d, t, gains, K_s, gravity, B=S.CASADI_DOUBLE):
@@ -71,4 +69,4 @@ def position_law_paper44(e_p, e_p_dot, a_d, t, gains, K_s, gravity, B=S.CASADI_D
                - b * S.phi(e_p[i], gains.lambda_x1, B) * (e_p_dot[i] + gains.k_s1 * sg))
         u0.append(u_i)
         s.append(s_i)
-    return ca.vertcat(*u0), ca.vertcat(*s)
+    return B.vec(u0), B.vec(s)
