@@ -16,7 +16,9 @@ from . import gains, scenario
 
 HELP = "run the whole pipeline (generate, verify, simulate) on a scenario and write a report folder"
 
-#: the later stages, each a module fxtsym.cmd_<name> with ``pipeline_stage(scn_path, out_dir) -> dict``
+#: the later stages, each a module fxtsym.cmd_<name> with
+#: ``pipeline_stage(scn_path, out_dir, **context) -> dict`` (keys "status", "detail"); the context
+#: carries what earlier stages produced (``generated``: the folder the generate stage wrote).
 STAGES = ("generate", "verify", "simulate")
 
 
@@ -44,6 +46,7 @@ def run(args) -> int:
     rep = gains.scenario_conditions(scn)
     summary["gains"] = rep.to_dict()
     status = 0
+    context = {}
     lines = [f"# fxtsym report: {scn.name}", "", f"Scenario file: `{scn.source}`", ""]
     for name in STAGES:
         fn = _stage(name)
@@ -51,13 +54,16 @@ def run(args) -> int:
             summary["stages"][name] = {"status": "not available"}
             continue
         print(f"[fxtsym run] {name} ...", flush=True)
-        res = fn(args.scenario, out / name)
+        res = fn(args.scenario, out / name, **context)
         summary["stages"][name] = res
+        context.update(res.get("context", {}))
         if res.get("status") not in ("ok", None):
             status = 1
     lines += ["## Stages", "", "| stage | status | detail |", "|---|---|---|"]
     for name, res in summary["stages"].items():
         lines.append(f"| {name} | {res.get('status')} | {res.get('detail', '')} |")
+        for k, v in res.get("files", {}).items():
+            lines.append(f"|  | {k} | `{v}` |")
     lines += ["", "## Gain conditions of the scenario (Theorem 2.1 per position axis, Lemma 2.2 per attitude axis)",
               "", f"Disturbance bounds ({rep.bounds['method']}, horizon {rep.bounds['horizon']} s): "
               f"sup|d1'| = {rep.bounds['d1_dot']}, sup|d2| = {rep.bounds['d2']} m/s^2, "

@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass
 
 import mpmath as mp
 
+from . import scalar as S
 from .errors import InputError
 
 TANH1 = math.tanh(1.0)
@@ -183,7 +184,8 @@ def lemma22(lam, k, delta, a=None, prefix="Lemma 2.2"):
 
 
 def _beta(t, bm, bM, lb):
-    return (bM - bm) * (-math.expm1(-lb * t)) + bm
+    """beta(t) of (15), evaluated from its one definition in :mod:`fxtsym.scalar`."""
+    return float(S.beta(t, bm, bM, lb))
 
 
 def theorem21(gains, delta1_dot, delta2, a=None):

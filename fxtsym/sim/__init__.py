@@ -1,0 +1,1 @@
+"""Closed-loop simulation of the quadrotor through the generated controller artifacts."""

@@ -1,0 +1,82 @@
+"""Figures matching the paper's Figures 2-4, plus thrust and torques (PNG, matplotlib Agg)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from .engine import SimResult  # noqa: E402
+
+__all__ = ["write_figures"]
+
+_AX = ("x", "y", "z")
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, metadata={"Software": None})
+    plt.close(fig)
+
+
+def write_figures(r: SimResult, out: Path) -> list:
+    out = Path(out)
+    t = r.t
+    files = []
+    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for i in range(3):
+        ax[0].plot(t, r.cmd("e_p")[:, i], label=f"$e_{{p,{_AX[i]}}}$")
+        ax[1].plot(t, r.cmd("e_v")[:, i], label=f"$e_{{v,{_AX[i]}}}$")
+        ax[1].plot(t, -r.d1[:, i], "--", lw=0.8, color=f"C{i}", label=f"$-d_{{1,{_AX[i]}}}$")
+    ax[0].set_ylabel("a) position error $e_p$ (m)")
+    ax[1].set_ylabel("b) velocity error $e_v$ (m/s)")
+    ax[1].set_xlabel("t (s)")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        a.legend(ncol=3, fontsize=8)
+    fig.suptitle("Fig. 2: position and velocity tracking errors")
+    _save(fig, out / "fig2_position_velocity_errors.png")
+    files.append("fig2_position_velocity_errors.png")
+
+    q = r.cmd("q_e")
+    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    ax[0].plot(t, q[:, 0])
+    ax[0].set_ylabel(r"a) scalar part $\eta$")
+    for i in range(3):
+        ax[1].plot(t, q[:, 1 + i], label=rf"$\epsilon_{_AX[i]}$")
+    ax[1].set_ylabel(r"b) vector part $\epsilon$")
+    ax[1].set_xlabel("t (s)")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    ax[1].legend(ncol=3, fontsize=8)
+    fig.suptitle("Fig. 3: attitude error quaternion")
+    _save(fig, out / "fig3_attitude_error.png")
+    files.append("fig3_attitude_error.png")
+
+    fig, ax = plt.subplots(1, 1, figsize=(7, 3.5))
+    for i in range(3):
+        ax.plot(t, r.cmd("e_omega")[:, i], lw=0.7, label=rf"$e_{{\omega,{_AX[i]}}}$")
+    ax.set_ylabel(r"$e_\omega$ (rad/s)")
+    ax.set_xlabel("t (s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(ncol=3, fontsize=8)
+    fig.suptitle("Fig. 4: angular velocity error")
+    _save(fig, out / "fig4_angular_velocity_error.png")
+    files.append("fig4_angular_velocity_error.png")
+
+    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    ax[0].plot(t, r.cmd("thrust"), lw=0.7)
+    ax[0].set_ylabel("thrust f (N)")
+    for i in range(3):
+        ax[1].plot(t, r.cmd("torque")[:, i], lw=0.5, label=rf"$\tau_{_AX[i]}$")
+    ax[1].set_ylabel(r"torque $\tau$ (N m)")
+    ax[1].set_xlabel("t (s)")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    ax[1].legend(ncol=3, fontsize=8)
+    fig.suptitle("Commands")
+    _save(fig, out / "commands_thrust_torque.png")
+    files.append("commands_thrust_torque.png")
+    return files

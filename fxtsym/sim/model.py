@@ -1,0 +1,82 @@
+"""The simulator's truth model: the plant (31)-(34) with the scenario's disturbances, and the reference.
+
+These are the simulator's own CasADi Functions (the plant is not part of the controller
+artifacts); the controller always comes from generated/ (see :mod:`fxtsym.sim.artifacts`).
+
+* ``sim_rk4(x, thrust, torque, t, h) -> x_next``: one fixed RK4 step with the command held; the
+  quaternion is renormalised after every step.  ``sim_period`` chains ``nsub`` of them over one
+  control period (zero-order hold).
+* ``sim_reference(t) -> (setpoint, d1, d2, d3)``: the controller's setpoint [p_d, v_d, a_d, psi_d,
+  psi_d_dot] and the disturbances in the units of (31)-(34).
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..general import sympy_to_casadi
+from ..quadrotor.plant import NX, plant_rhs
+from ..scenario import T, Scenario
+
+__all__ = ["reference_function", "rk4_step_function", "period_function", "initial_plant_state"]
+
+
+def _sig(exprs, t):
+    return ca.vertcat(*[sympy_to_casadi(e, (T,), (t,)) for e in exprs])
+
+
+def reference_function(scn: Scenario) -> ca.Function:
+    t = ca.SX.sym("t")
+    p, v, a = scn.reference()
+    psi = scn.trajectory.psi_d
+    import sympy as sp
+    sp_vec = ca.vertcat(_sig(p, t), _sig(v, t), _sig(a, t), _sig((psi,), t), _sig((sp.diff(psi, T),), t))
+    d1 = _sig(scn.disturbances.d1, t)
+    d2 = _sig(scn.d2_accel(), t)
+    d3 = _sig(scn.d3_accel(), t)
+    return ca.Function("sim_reference", [t], [sp_vec, d1, d2, d3], ["t"], ["setpoint", "d1", "d2", "d3"])
+
+
+def rk4_step_function(scn: Scenario) -> ca.Function:
+    """``sim_rk4(x, thrust, torque, t, h) -> x_next``: one classical RK4 step of (31)-(34) with the
+    scenario's disturbances and the command held; the quaternion is renormalised afterwards."""
+    X = ca.SX.sym("x", NX)
+    f = ca.SX.sym("thrust")
+    tq = ca.SX.sym("torque", 3)
+    t = ca.SX.sym("t")
+    h = ca.SX.sym("h")
+    ref = reference_function(scn)
+    M = ca.DM(np.array(scn.vehicle.inertia))
+    m, g = scn.vehicle.mass, scn.vehicle.gravity
+
+    def rhs(Z, tt):
+        _, d1, d2, d3 = ref(tt)
+        return plant_rhs(Z, f, tq, d1, d2, d3, m, g, M)
+
+    k1 = rhs(X, t)
+    k2 = rhs(X + h / 2 * k1, t + h / 2)
+    k3 = rhs(X + h / 2 * k2, t + h / 2)
+    k4 = rhs(X + h * k3, t + h)
+    Z = X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    q = Z[6:10]
+    Z = ca.vertcat(Z[0:6], q / ca.norm_2(q), Z[10:13])
+    return ca.Function("sim_rk4", [X, f, tq, t, h], [Z], ["x", "thrust", "torque", "t", "h"], ["x_next"],
+                       {"cse": True})
+
+
+def period_function(scn: Scenario, h: float, nsub: int) -> ca.Function:
+    """nsub RK4 steps of size h with the command held: x(t + nsub h) from x(t)."""
+    step = rk4_step_function(scn)
+    X = ca.MX.sym("x", NX)
+    f = ca.MX.sym("thrust")
+    tq = ca.MX.sym("torque", 3)
+    t = ca.MX.sym("t")
+    Z = X
+    for i in range(nsub):
+        Z = step(Z, f, tq, t + i * h, h)
+    return ca.Function("sim_period", [X, f, tq, t], [Z], ["x", "thrust", "torque", "t"], ["x_next"])
+
+
+def initial_plant_state(scn: Scenario) -> np.ndarray:
+    i = scn.initial
+    return np.concatenate([i.p, i.v, i.q, i.omega]).astype(float)
