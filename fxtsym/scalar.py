@@ -23,10 +23,12 @@ The backend primitives are deliberately few and each has an exact meaning:
 ``tanhc(r)``       tanh(r)/r, with the limit 1 at r = 0
 ``powt(a, k)``     a**(k*tanh(a**2)) for a >= 0, with the limit 1 at a = 0
 ``sech2(y)``       1/cosh(y)**2 (no overflow)
+``tanhc_pow(a,k,m)`` tanh(sqrt a)/sqrt a * a**(k tanh(a**2) + m), in one exponential
+``pow_sech2(a, k)`` a**(k tanh(a**2)) / cosh(sqrt a)**2, in one exponential (no inf*0)
 ``ysech2(y)``      y/cosh(y)**2 for y >= 0 (no inf*0)
 ``log0(a)``        log(a) for a > 0; at a = 0 any finite value (it is only ever
                    multiplied by a factor that vanishes there)
-``sat(v)``         min(v, big) for v >= 0 (identity in SymPy)
+``sat(v)``         v clamped to [-big, big] (identity in SymPy)
 ``vec(items)``     a column vector
 
 Reconstruction of (5).  The extracted text prints
@@ -94,6 +96,12 @@ class SympyBackend:
     def sech2(self, y):
         return 1 / sp.cosh(y) ** 2
 
+    def tanhc_pow(self, a, k, shift):
+        return sp.tanh(sp.sqrt(a)) / sp.sqrt(a) * a ** (k * sp.tanh(a**2) + shift)
+
+    def pow_sech2(self, a, k):
+        return a ** (k * sp.tanh(a**2)) / sp.cosh(sp.sqrt(a)) ** 2
+
     def ysech2(self, y):
         return y / sp.cosh(y) ** 2
 
@@ -149,6 +157,19 @@ class CasadiBackend:
         e = ca.exp(-2.0 * ca.fabs(y))
         return 4.0 * e / ((1.0 + e) * (1.0 + e))
 
+    def tanhc_pow(self, a, k, shift):
+        # tanh(r)/r * a^(k tanh(a^2) + shift), r = sqrt(a), in one exponential (no premature overflow):
+        # = tanh(r) exp((k tanh(a^2) + shift - 1/2) ln a), and exp((k tanh(a^2) + shift) ln a) for small r.
+        L = self.log0(a)
+        e = (k * ca.tanh(a * a) + shift) * L
+        r = ca.sqrt(a)
+        return ca.if_else(r < self.r_small, ca.exp(e), ca.tanh(r) * ca.exp(e - 0.5 * L))
+
+    def pow_sech2(self, a, k):
+        # a^(k tanh(a^2)) / cosh^2(sqrt a) = exp(k tanh(a^2) ln a + ln 4 - 2r - 2 log1p(exp(-2r)))
+        r = ca.sqrt(a)
+        return ca.exp(k * ca.tanh(a * a) * self.log0(a) + math.log(4.0) - 2.0 * r - 2.0 * ca.log1p(ca.exp(-2.0 * r)))
+
     def ysech2(self, y):
         yc = ca.fmin(y, self.y_cut)
         return ca.if_else(y < self.y_cut, yc * self.sech2(yc), 0.0)
@@ -157,7 +178,7 @@ class CasadiBackend:
         return ca.log(ca.fmax(a, self.tiny))
 
     def sat(self, v):
-        return ca.fmin(v, self.big)
+        return ca.fmax(ca.fmin(v, self.big), -self.big)
 
     def expm1(self, y):
         return ca.expm1(y)
@@ -186,7 +207,7 @@ def tau_over_x(x, lam, B=SYMPY):
     Its limit at x = 0 is 1/tanh(1).  Used by (11) and by the safe evaluation of (5).
     """
     a = B.abs(x)
-    return B.sat(B.tanhc(B.sqrt(a)) * B.powt(a, _c(lam, B)) / B.T1)
+    return B.sat(B.tanhc_pow(a, _c(lam, B), 0) / B.T1)
 
 
 def tau(x, lam, B=SYMPY):
@@ -194,28 +215,28 @@ def tau(x, lam, B=SYMPY):
 
     tau(x, lambda) = sign(x) tanh(|x|^(1/2))/tanh(1) |x|^(1/2 (1 - 2 tanh(x^2)/tanh(1)) + lambda tanh(x^2)).
 
-    Odd, tau(0) = 0, tau(+-1) = +-1, and tau(x)/x -> 1/tanh(1) as x -> 0.
+    Odd, tau(0) = 0, tau(+-1) = +-1, and tau(x)/x -> 1/tanh(1) as x -> 0.  Evaluated as
+    |x| * tanh(r)/r * |x|^(c tanh(x^2)) / tanh(1), the power and the |x| in one exponential.
     """
     a = B.abs(x)
-    return B.sign(x) * B.sat(a * B.tanhc(B.sqrt(a)) * B.powt(a, _c(lam, B)) / B.T1)
+    return B.sign(x) * B.sat(B.tanhc_pow(a, _c(lam, B), 1) / B.T1)
 
 
 def phi(x, lam, B=SYMPY):
     """phi_lambda(x) of eq. (11), the exact derivative d tau(x, lambda)/dx.
 
     phi = tau/(2x) + |x|^(c tanh(x^2)) / (2 tanh(1) cosh^2(|x|^(1/2)))
-          + c (tau/x) (2 x^2 ln|x| / cosh^2(x^2) + tanh(x^2)),     c = (lambda tanh(1) - 1)/tanh(1).
+          + c (tau/x) (2 x^2 ln|x| / cosh^2(x^2) + tanh(x^2)),     c = (lambda tanh(1) - 1)/tanh(1),
 
-    Even; phi(0) = 1/tanh(1) (the limit, exact).
+    grouped as (tau/x) (1/2 + c G) + the cosh^2 term, G = 2 x^2 ln|x| / cosh^2(x^2) + tanh(x^2), so
+    that no inf - inf can arise.  Even; phi(0) = 1/tanh(1) (the limit, exact).
     """
     a = B.abs(x)
     c = _c(lam, B)
     tox = tau_over_x(x, lam, B)
-    term1 = tox / 2
-    term2 = B.powt(a, c) * B.sech2(B.sqrt(a)) / (2 * B.T1)
     # 2 x^2 ln|x| / cosh^2(x^2) = 2 ln|x| * [y / cosh^2(y)], y = x^2
-    term3 = c * tox * (2 * B.log0(a) * B.ysech2(a * a) + B.tanh(a * a))
-    return B.sat(term1 + term2 + term3)
+    G = 2 * B.log0(a) * B.ysech2(a * a) + B.tanh(a * a)
+    return B.sat(tox * (1 + 2 * c * G) / 2 + B.pow_sech2(a, c) / (2 * B.T1))
 
 
 def h(s, lam, B=SYMPY):

@@ -25,12 +25,14 @@ def vee(A):
     return 0.5 * ca.vertcat(A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1])
 
 
-def quat_normalize(q, tiny=1e-30):
-    """q/|q|; the zero quaternion (not a rotation) maps to the identity (1, 0, 0, 0)."""
-    n = ca.sqrt(ca.sumsqr(q))
-    ok = n > tiny
-    nn = ca.if_else(ok, n, 1.0)
-    return ca.if_else(ok, q / nn, ca.vertcat(1, 0, 0, 0))
+def quat_normalize(q):
+    """q/|q|, computed as (q/m)/|q/m| with m = max|q_i| so that no square over- or underflows;
+    the zero quaternion (not a rotation) maps to the identity (1, 0, 0, 0)."""
+    m = ca.fmax(ca.fmax(ca.fabs(q[0]), ca.fabs(q[1])), ca.fmax(ca.fabs(q[2]), ca.fabs(q[3])))
+    ok = m > 0
+    qs = q / ca.if_else(ok, m, 1.0)
+    n = ca.sqrt(ca.sumsqr(qs))
+    return ca.if_else(ok, qs / ca.if_else(ok, n, 1.0), ca.vertcat(1, 0, 0, 0))
 
 
 def quat_conj(q):

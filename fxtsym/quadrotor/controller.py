@@ -14,6 +14,10 @@ in this order (all symbols as in the paper):
 8. R_e, e_omega, q_e (45)-(49), s_omega (50), tau0 (52), torque (51).
 9. State update: t += dt, u_f by the exact discretisation of (40), the differentiator, omega_d.
 
+Input conditioning: every input is first clamped to :data:`ENVELOPE` (limits far outside any
+flight condition), and u0 and omega_d are saturated there too, so that every finite input gives
+finite outputs in double and in float.
+
 On the first call after reset (``initialized = 0``) the differentiator starts at z0 = e_p and
 omega_d' = 0.  The controller is meant to be called at a fixed rate 1/dt (the scenario's
 ``control_rate``), with the command held constant in between (zero-order hold).
@@ -83,6 +87,23 @@ def pack(kind: str, fields: dict):
     return ca.vertcat(*[fields[name] for name, _ in LAYOUT[kind]])
 
 
+#: Input conditioning: every input of the step is clamped to this envelope before use (and the
+#: two internal signals u0 and omega_d are saturated), so that any finite input gives finite
+#: outputs in double and in float.  The limits are far outside any flight condition; inside
+#: them the law is exactly the paper's.  (field: (lower, upper), SI units)
+ENVELOPE = {
+    "e_p": (-1e3, 1e3), "e_v": (-1e3, 1e3), "a_d": (-1e4, 1e4), "psi_d_dot": (-1e4, 1e4),
+    "omega": (-1e4, 1e4), "t": (0.0, 1e9), "dt": (1e-6, 1.0),
+    "u_f": (-1e4, 1e4), "z0": (-1e4, 1e4), "z1": (-1e3, 1e3), "omega_d_prev": (-1e4, 1e4),
+    "omega_d_dot": (-1e8, 1e8), "u0": (-1e4, 1e4), "omega_d": (-1e4, 1e4),
+}
+
+
+def _clamp(v, name):
+    lo, hi = ENVELOPE[name]
+    return ca.fmin(ca.fmax(v, lo), hi)
+
+
 def _backend(precision):
     return {"double": S.CASADI_DOUBLE, "float": S.CASADI_FLOAT}[precision]
 
@@ -92,6 +113,12 @@ def _step_expressions(P, X, SP, Y, dt, law, B):
     qn = quat_normalize(Y["q"])
     R_b = quat_to_rot(qn)
     e_p, e_v = position.error_system(Y["p"], Y["v"], SP["p_d"], SP["v_d"])
+    # input conditioning (ENVELOPE): identity in any flight condition
+    e_p, e_v = _clamp(e_p, "e_p"), _clamp(e_v, "e_v")
+    dt = _clamp(dt, "dt")
+    omega_b = _clamp(Y["omega"], "omega")
+    SP = dict(SP, a_d=_clamp(SP["a_d"], "a_d"), psi_d_dot=_clamp(SP["psi_d_dot"], "psi_d_dot"))
+    X = dict(X, **{k: _clamp(X[k], k) for k in ("t", "u_f", "z0", "z1", "omega_d_prev", "omega_d_dot")})
 
     first = X["initialized"] < 0.5
     aided = P["diff_velocity_aided"] > 0.5
@@ -103,19 +130,21 @@ def _step_expressions(P, X, SP, Y, dt, law, B):
     t = X["t"]
     law_fn = {"derived": position.position_law, "paper44": position.position_law_paper44}[law]
     u0, s = law_fn(e_p, e_p_dot, SP["a_d"], t, _Gains(P), P["K_s"], P["gravity"], B)
+    u0 = _clamp(u0, "u0")
 
     u_f = X["u_f"]
     R_df = desired.desired_attitude(u_f, SP["psi_d"])
     u, thrust = desired.desired_input(u0, R_df, R_b, P["mass"])
     u_f_dot = desired.filter_rate(u_f, u, P["gamma"])
-    omega_d = desired.desired_angular_velocity(u_f, u_f_dot, SP["psi_d"], SP["psi_d_dot"])
+    omega_d = _clamp(desired.desired_angular_velocity(u_f, u_f_dot, SP["psi_d"], SP["psi_d_dot"]), "omega_d")
 
     alpha = 1 - ca.exp(-P["omega_d_dot_cutoff"] * dt)
     raw = (omega_d - X["omega_d_prev"]) / dt
-    omega_d_dot = ca.if_else(first, ca.DM.zeros(3), X["omega_d_dot"] + alpha * (raw - X["omega_d_dot"]))
+    omega_d_dot = _clamp(ca.if_else(first, ca.DM.zeros(3), X["omega_d_dot"] + alpha * (raw - X["omega_d_dot"])),
+                         "omega_d_dot")
 
-    R_e, q_e, e_omega = attitude.attitude_error(R_df, R_b, Y["omega"], omega_d)
-    torque, s_omega = attitude.attitude_law(M, Y["omega"], R_e, q_e, e_omega, omega_d, omega_d_dot,
+    R_e, q_e, e_omega = attitude.attitude_error(R_df, R_b, omega_b, omega_d)
+    torque, s_omega = attitude.attitude_law(M, omega_b, R_e, q_e, e_omega, omega_d, omega_d_dot,
                                             P["k_eps"], P["K0"], P["lambda_omega"], B)
 
     z0n, z1n = differentiator.differentiator_step(z0, z1, e_p, known, dt, P["diff_L"], P["diff_lambda0"],

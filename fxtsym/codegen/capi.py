@@ -1,0 +1,199 @@
+"""The small C API around the kernels, rendered from the templates in ``templates/``.
+
+The templates are plain :class:`string.Template` files (``${name}`` placeholders, ``$$`` for a
+literal dollar).  Everything that depends on the controller -- the structs, their sizes, the
+pack/unpack functions, the default parameters, the safe command -- is produced here from
+``LAYOUT`` and ``default_params``, so the C API follows the layout when fields change.
+"""
+from __future__ import annotations
+
+import string
+from dataclasses import dataclass
+from importlib import resources
+
+from ..errors import InputError
+from .emit import double_literal, float_literal
+from .names import check_c_identifier
+
+__all__ = ["KINDS", "CStruct", "render_api", "render_template", "template_text", "TEMPLATE_NAMES",
+           "check_layout", "template_files"]
+
+#: LAYOUT key -> (C struct tag suffix, macro stem, description)
+KINDS = {
+    "params": ("params", "PARAMS", "Controller parameters (gains and vehicle constants)."),
+    "state": ("state", "STATE", "Controller state, owned by the caller, advanced by fxt_quav_step."),
+    "setpoint": ("setpoint", "SETPOINT", "Reference (desired trajectory) at the current step, inertial frame."),
+    "meas": ("measurement", "MEASUREMENT", "Measured vehicle state at the current step."),
+    "command": ("command", "COMMAND", "Output: actuator command and diagnostics."),
+}
+
+#: template files shipped in fxtsym/codegen/templates
+TEMPLATE_NAMES = ("fxt.h.in", "fxt.c.in", "README.md.in")
+
+
+def template_files() -> list:
+    """Paths of the template files (hashed into the manifest's source_sha256)."""
+    from pathlib import Path
+    return [Path(str(resources.files("fxtsym.codegen") / "templates" / n)) for n in TEMPLATE_NAMES]
+
+
+def template_text(name: str) -> str:
+    return (resources.files("fxtsym.codegen") / "templates" / name).read_text(encoding="utf-8")
+
+
+def render_template(name: str, **values) -> str:
+    """Substitute ``values`` into template ``name``; every placeholder must be given."""
+    return string.Template(template_text(name)).substitute(values)
+
+
+@dataclass(frozen=True)
+class CStruct:
+    kind: str        # LAYOUT key
+    fields: tuple    # ((name, size), ...)
+
+    @property
+    def tag(self):
+        return "fxt_quav_" + KINDS[self.kind][0]
+
+    @property
+    def macro(self):
+        return "FXT_QUAV_" + KINDS[self.kind][1] + "_N"
+
+    @property
+    def size(self):
+        return sum(n for _, n in self.fields)
+
+
+def check_layout(layout) -> dict:
+    """Validate LAYOUT (kinds, field names as C identifiers, sizes); return {kind: CStruct}."""
+    missing = [k for k in KINDS if k not in layout]
+    if missing:
+        raise InputError(f"controller LAYOUT lacks {missing[0]!r}; rule: it must define {', '.join(KINDS)}")
+    out = {}
+    for kind in KINDS:
+        seen = set()
+        fields = []
+        for entry in layout[kind]:
+            name, n = entry
+            check_c_identifier(name, f"field name of LAYOUT[{kind!r}]")
+            if name in seen:
+                raise InputError(f"field name {name!r} repeats in LAYOUT[{kind!r}]; rule: names are unique")
+            if not isinstance(n, int) or isinstance(n, bool) or n < 1 or n > 4096:
+                raise InputError(f"size {n!r} of field {name!r} in LAYOUT[{kind!r}]; rule: an integer 1..4096")
+            seen.add(name)
+            fields.append((name, n))
+        if not fields:
+            raise InputError(f"LAYOUT[{kind!r}] is empty; rule: at least one field")
+        out[kind] = CStruct(kind, tuple(fields))
+    return out
+
+
+def _comment(text: str) -> str:
+    return text.replace("*/", "* /").replace("/*", "/ *")
+
+
+def _struct_decl(s: CStruct, units: dict) -> str:
+    lines = [f"/** {KINDS[s.kind][2]} ({s.size} values) */", "typedef struct {"]
+    for name, n in s.fields:
+        decl = f"    fxt_real {name};" if n == 1 else f"    fxt_real {name}[{n}];"
+        unit = units.get(name)
+        lines.append(f"{decl:<34}/* {_comment(unit)} */" if unit else decl)
+    lines.append(f"}} {s.tag};")
+    return "\n".join(lines)
+
+
+def _pack_functions(s: CStruct) -> str:
+    pk = [f"void {s.tag}_pack(const {s.tag} *s, fxt_real v[{s.macro}])", "{"]
+    uk = [f"void {s.tag}_unpack(const fxt_real v[{s.macro}], {s.tag} *s)", "{"]
+    if any(n > 1 for _, n in s.fields):
+        pk.append("    int i;")
+        uk.append("    int i;")
+    k = 0
+    for name, n in s.fields:
+        if n == 1:
+            pk.append(f"    v[{k}] = s->{name};")
+            uk.append(f"    s->{name} = v[{k}];")
+        else:
+            pk.append(f"    for (i = 0; i < {n}; ++i) {{\n        v[{k} + i] = s->{name}[i];\n    }}")
+            uk.append(f"    for (i = 0; i < {n}; ++i) {{\n        s->{name}[i] = v[{k} + i];\n    }}")
+        k += n
+    pk.append("}")
+    uk.append("}")
+    return "\n".join(pk) + "\n\n" + "\n".join(uk)
+
+
+def _pack_prototypes(s: CStruct) -> str:
+    return (f"void {s.tag}_pack(const {s.tag} *s, fxt_real v[{s.macro}]);\n"
+            f"void {s.tag}_unpack(const fxt_real v[{s.macro}], {s.tag} *s);")
+
+
+def _literal(value, precision):
+    return float_literal(value) if precision == "float" else double_literal(value)
+
+
+def _field_index(s: CStruct, name):
+    k = 0
+    for f, n in s.fields:
+        if f == name:
+            return k, n
+        k += n
+    return None, None
+
+
+def render_api(structs: dict, defaults: dict, *, precision: str, scenario: str, law: str,
+               source_sha256: str, step: str, reset: str, units: dict | None = None,
+               control_rate: float = 0.0) -> tuple[str, str]:
+    """Text of fxt.h and fxt.c."""
+    units = units or {}
+    P, C = structs["params"], structs["command"]
+    for name, n in P.fields:
+        vals = defaults.get(name)
+        if vals is None or len(vals) != n:
+            raise InputError(f"default_params gives {vals!r} for {name!r}; rule: {n} finite numbers (LAYOUT)")
+    lines = []
+    for name, n in P.fields:
+        vals = [_literal(v, precision) for v in defaults[name]]
+        if n == 1:
+            lines.append(f"    params->{name} = {vals[0]};")
+        else:
+            lines.extend(f"    params->{name}[{i}] = {v};" for i, v in enumerate(vals))
+    params_default = "\n".join(lines)
+
+    t_idx, t_n = _field_index(C, "thrust")
+    m_idx, m_n = _field_index(P, "mass")
+    g_idx, g_n = _field_index(P, "gravity")
+    if t_n == 1 and m_n == 1 and g_n == 1:
+        safe_thrust = (
+            "    if (params != NULL) {\n"
+            "        fxt_real hover = params->mass * params->gravity;\n"
+            "        if (params->mass > FXT__ZERO && params->gravity > FXT__ZERO && FXT__FABS(hover) <= FXT__REAL_MAX) {\n"
+            f"            v[{t_idx}] = hover; /* thrust */\n"
+            "        }\n"
+            "    }")
+        safe_doc = ("    thrust = mass * gravity (hover thrust) if params is not NULL and mass, gravity\n"
+                    " *    are finite and > 0, else 0; every other member (torque and all diagnostics) = 0.")
+    else:
+        safe_thrust = "    (void)params; /* the layout has no thrust/mass/gravity fields: all zero */"
+        safe_doc = "    every member = 0."
+    sizes = "\n".join(f"#define {s.macro} {s.size}" for s in structs.values())
+    common = dict(precision=precision, scenario=scenario, law=law, source_sha256=source_sha256,
+                  is_float=1 if precision == "float" else 0,
+                  real_max_macro="FLT_MAX" if precision == "float" else "DBL_MAX",
+                  control_rate=_literal(control_rate, precision))
+    h = render_template(
+        "fxt.h.in", **common,
+        size_macros=sizes,
+        structs="\n\n".join(_struct_decl(s, units) for s in structs.values()),
+        safe_doc=safe_doc,
+        pack_prototypes="\n".join(_pack_prototypes(s) for s in structs.values()),
+    )
+    c = render_template(
+        "fxt.c.in", **common,
+        fabs="fabsf" if precision == "float" else "fabs",
+        zero="0.0F" if precision == "float" else "0.0",
+        pack_functions="\n\n".join(_pack_functions(s) for s in structs.values()),
+        params_default=params_default,
+        safe_thrust=safe_thrust,
+        step=step, reset=reset,
+    )
+    return h, c

@@ -1,0 +1,249 @@
+"""``fxtsym generate``: everything in the output folder, from the symbolic core only.
+
+:func:`plan` builds the CasADi Functions (scalar functions of :mod:`fxtsym.numeric`, the
+controller step and reset of :mod:`fxtsym.quadrotor.controller`) in both precisions and checks
+every name and the controller's I/O contract; :func:`render` turns a plan into the complete
+set of files ({relative path: bytes}); :func:`generate` does both and writes the files with
+:func:`fxtsym.codegen.output.write_tree` (validate everything, write to a temporary folder,
+swap it in).  Output layout (relative to the output folder)::
+
+    README.md                      integration guide (from templates/README.md.in)
+    manifest.json                  artifacts, their inputs/outputs and sizes, source sha256
+    double/ fxt.h fxt.c            C API (structs, fxt_quav_init/reset/step, scalar wrappers)
+            fxt_kernels.h fxt_kernels.c   CasADi kernels (fxt_tau, fxt_phi, fxt_h, ...)
+    float/  (the same in single precision)
+    casadi/double/<function>.casadi   Function.save of every kernel, for Python
+    casadi/float/<function>.casadi
+
+Generation is deterministic: no timestamps or absolute paths, sorted JSON keys, CasADi's
+code generator and serializer are deterministic for a given CasADi version (checked by the
+tests: two generations, in one process and in two, are byte-identical).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+
+from .. import __version__
+from ..errors import InputError
+from . import capi, emit
+from .names import check_c_identifier, check_exported_symbol, check_path_component
+from .output import GENERATOR_ID, MARKER, write_tree
+from .sources import hash_files, package_root, source_files
+
+__all__ = ["PRECISIONS", "Plan", "plan", "render", "generate", "default_out_dir", "KERNEL_BASENAME"]
+
+PRECISIONS = ("double", "float")
+KERNEL_BASENAME = "fxt_kernels"
+SCALARS = ("tau", "phi", "h")
+STEP_NAME = "fxt_quav_step_kernel"
+RESET_NAME = "fxt_quav_reset_kernel"
+STEP_IO = (("params", "state", "setpoint", "meas", "dt"), ("state_next", "command"))
+RESET_IO = (("params",), ("state",))
+
+#: modules whose import closure (within fxtsym) the outputs depend on
+ENTRY_MODULES = ("fxtsym.codegen.pipeline", "fxtsym.quadrotor.controller", "fxtsym.numeric", "fxtsym.scenario")
+
+
+def default_out_dir() -> Path:
+    """The repository's generated/ folder in a checkout, else ./generated."""
+    root = package_root()
+    if (root / "pyproject.toml").is_file():
+        return root / "generated"
+    return Path.cwd() / "generated"
+
+
+@dataclass
+class Plan:
+    scenario_name: str
+    scenario_file: str          # label: path relative to the package root, or the file's name
+    scenario_sha256: str
+    law: str
+    structs: dict               # kind -> capi.CStruct
+    defaults: dict              # params field -> [floats]
+    units: dict
+    control_rate: float
+    functions: dict = field(default_factory=dict)   # precision -> [casadi.Function], C names
+
+
+def _renamed(f: ca.Function, name: str) -> ca.Function:
+    if f.name() == name:
+        return f
+    if not f.is_a("SXFunction"):
+        raise InputError(f"controller function {f.name()!r} is a {f.class_name()}; rule: an SX Function")
+    ins = f.sx_in()
+    return ca.Function(name, ins, f.call(ins), f.name_in(), f.name_out())
+
+
+def _check_io(f: ca.Function, io, sizes, what):
+    names_in, names_out = io
+    if tuple(f.name_in()) != names_in or tuple(f.name_out()) != names_out:
+        raise InputError(f"{what} has inputs {f.name_in()} and outputs {f.name_out()}; rule: inputs "
+                         f"{list(names_in)}, outputs {list(names_out)}")
+    for i, name in enumerate(names_in):
+        sp = f.sparsity_in(i)
+        if not sp.is_dense() or sp.size2() != 1 or sp.size1() != sizes[name]:
+            raise InputError(f"{what} input {name!r} is {sp.dim()}; rule: a dense {sizes[name]}x1 vector")
+    for i, name in enumerate(names_out):
+        sp = f.sparsity_out(i)
+        if not sp.is_dense() or sp.size2() != 1 or sp.size1() != sizes[name]:
+            raise InputError(f"{what} output {name!r} is {sp.dim()}; rule: a dense {sizes[name]}x1 vector")
+
+
+def _check_functions(functions):
+    seen = set()
+    for f in functions:
+        check_exported_symbol(f.name(), "function name")
+        if f.name() in seen:
+            raise InputError(f"function name {f.name()!r} appears twice; rule: names are unique")
+        seen.add(f.name())
+        for n in list(f.name_in()) + list(f.name_out()):
+            check_c_identifier(n, f"input/output name of {f.name()!r}")
+
+
+def plan(scenario_path=None, *, controller=None, extra_functions=None) -> Plan:
+    """Build and validate everything needed for a generation (nothing is written).
+
+    ``controller`` defaults to :mod:`fxtsym.quadrotor.controller` (tests pass stand-ins);
+    ``extra_functions`` ({precision: [Function]}) adds kernels, for tests.
+    """
+    from .. import numeric, scenario as scenario_mod
+    if controller is None:
+        from ..quadrotor import controller
+    if scenario_path is None:
+        path = Path(scenario_mod.default_path())
+    else:
+        path = Path(scenario_path)
+    sc = scenario_mod.load(path)
+    check_c_identifier(sc.name, "scenario name")
+    law = getattr(getattr(sc, "position", None), "law", "derived")
+    check_c_identifier(law, "position law")
+    try:
+        label = path.resolve().relative_to(package_root()).as_posix()
+    except ValueError:
+        label = path.name
+    structs = capi.check_layout(controller.LAYOUT)
+    defaults = controller.default_params(sc)
+    units = dict(getattr(controller, "UNITS", {}))
+    sizes = {k: s.size for k, s in structs.items()}
+    sizes.update(dt=1, state_next=sizes["state"], meas=sizes["meas"])
+    p = Plan(scenario_name=sc.name, scenario_file=label, scenario_sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
+             law=law, structs=structs, defaults=defaults, units=units,
+             control_rate=float(getattr(getattr(sc, "simulation", None), "control_rate", 0.0)))
+    for prec in PRECISIONS:
+        fs = [numeric.scalar_function(n, prec) for n in SCALARS]
+        step = controller.build_step(sc, prec)
+        reset = controller.build_reset(sc, prec)
+        _check_io(step, STEP_IO, sizes, "controller step function")
+        _check_io(reset, RESET_IO, sizes, "controller reset function")
+        fs += [_renamed(step, STEP_NAME), _renamed(reset, RESET_NAME)]
+        fs += list((extra_functions or {}).get(prec, ()))
+        _check_functions(fs)
+        p.functions[prec] = fs
+    return p
+
+
+def _io(f: ca.Function):
+    def rows(n, name, sp):
+        return [{"name": name(i), "size": sp(i).numel(), "shape": [sp(i).size1(), sp(i).size2()]} for i in range(n)]
+    return {"inputs": rows(f.n_in(), f.name_in, f.sparsity_in),
+            "outputs": rows(f.n_out(), f.name_out, f.sparsity_out)}
+
+
+def _saved(f: ca.Function) -> bytes:
+    with tempfile.TemporaryDirectory(prefix="fxtsym-save-") as tmp:
+        fn = Path(tmp) / "f.casadi"
+        f.save(str(fn))
+        return fn.read_bytes()
+
+
+def _text(s: str) -> bytes:
+    return s.encode("utf-8")
+
+
+def render(p: Plan) -> dict:
+    """All output files of plan ``p``: {relative path: bytes}."""
+    src_sha, src_rows = hash_files(source_files(ENTRY_MODULES, extra=capi.template_files()))
+    files: dict = {}
+    artifacts = []
+
+    def add(rel, data, **meta):
+        files[rel] = data
+        artifacts.append({"path": rel, "sha256": hashlib.sha256(data).hexdigest(), **meta})
+
+    for prec in PRECISIONS:
+        check_path_component(prec, "precision folder")
+        fs = p.functions[prec]
+        ksrc, khdr = emit.emit_kernels(fs, KERNEL_BASENAME, prec)
+        funcs = [{"name": f.name(), **_io(f)} for f in fs]
+        add(f"{prec}/{KERNEL_BASENAME}.c", _text(ksrc), kind="c-source", precision=prec, functions=funcs)
+        add(f"{prec}/{KERNEL_BASENAME}.h", _text(khdr), kind="c-header", precision=prec, functions=funcs)
+        h, c = capi.render_api(p.structs, p.defaults, precision=prec, scenario=p.scenario_name, law=p.law,
+                               source_sha256=src_sha, step=STEP_NAME, reset=RESET_NAME, units=p.units,
+                               control_rate=p.control_rate)
+        api = {"structs": {s.tag: {"size": s.size, "fields": [{"name": n, "size": k} for n, k in s.fields]}
+                           for s in p.structs.values()},
+               "functions": ["fxt_quav_params_default", "fxt_quav_init", "fxt_quav_reset", "fxt_quav_step",
+                             "fxt_quav_safe_command", "fxt_tau_eval", "fxt_phi_eval", "fxt_h_eval"]}
+        add(f"{prec}/fxt.h", _text(h), kind="c-header", precision=prec, api=api)
+        add(f"{prec}/fxt.c", _text(c), kind="c-source", precision=prec, api=api)
+        for f in fs:
+            check_path_component(f.name() + ".casadi", "casadi file name")
+            add(f"casadi/{prec}/{f.name()}.casadi", _saved(f), kind="casadi-function", precision=prec,
+                function=f.name(), **_io(f))
+
+    readme = capi.render_template(
+        "README.md.in", scenario=p.scenario_name, law=p.law, scenario_file=p.scenario_file,
+        source_sha256=src_sha, casadi_version=ca.__version__, version=__version__,
+        structs_md=_structs_markdown(p), defaults_md=_defaults_markdown(p),
+        control_rate=emit.double_literal(p.control_rate))
+    add("README.md", _text(readme), kind="documentation")
+
+    manifest = {
+        "generator": GENERATOR_ID,
+        "fxtsym_version": __version__,
+        "casadi_version": ca.__version__,
+        "scenario": {"name": p.scenario_name, "file": p.scenario_file, "sha256": p.scenario_sha256, "law": p.law},
+        "source_sha256": src_sha,
+        "sources": src_rows,
+        "layout": {k: [{"name": n, "size": m} for n, m in s.fields] for k, s in p.structs.items()},
+        "default_params": {k: list(map(float, v)) for k, v in p.defaults.items()},
+        "codegen_options": {prec: emit.CODEGEN_OPTIONS(prec) for prec in PRECISIONS},
+        "artifacts": sorted(artifacts, key=lambda a: a["path"]),
+    }
+    files[MARKER] = _text(json.dumps(manifest, indent=2, sort_keys=True, allow_nan=False) + "\n")
+    return dict(sorted(files.items()))
+
+
+def _structs_markdown(p: Plan) -> str:
+    out = []
+    for s in p.structs.values():
+        out.append(f"### `{s.tag}` ({s.size} values, macro `{s.macro}`)\n")
+        out.append("| member | size | unit / meaning |\n|---|---|---|")
+        for name, n in s.fields:
+            unit = p.units.get(name, "").replace("|", "\\|")
+            out.append(f"| `{name}` | {n} | {unit} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def _defaults_markdown(p: Plan) -> str:
+    rows = ["| parameter | default |", "|---|---|"]
+    for name, _ in p.structs["params"].fields:
+        rows.append(f"| `{name}` | {', '.join(emit.double_literal(v) for v in p.defaults[name])} |")
+    return "\n".join(rows)
+
+
+def generate(out=None, scenario_path=None, *, controller=None, extra_functions=None) -> dict:
+    """Generate everything into ``out`` (default :func:`default_out_dir`); return the manifest."""
+    out = default_out_dir() if out is None else Path(out)
+    from .output import check_target
+    check_target(out)                       # fail fast, before the (slow) build
+    files = render(plan(scenario_path, controller=controller, extra_functions=extra_functions))
+    write_tree(out, files)
+    return json.loads(files[MARKER])
