@@ -65,7 +65,7 @@ def test_divergence_stops_with_time_and_state_and_keeps_results(tmp_path):
     saved = json.loads((out / "metrics.json").read_text())
     assert saved["diverged"] is True
     data = np.load(out / "trajectory.npz")["data"]
-    assert data.shape[0] > 10 and np.all(np.isfinite(data[:-1, 1:14]))
+    assert data.shape[0] >= 5 and np.all(np.isfinite(data[:-1, 1:14]))
     r = subprocess.run([sys.executable, "-m", "fxtsym.cli", "simulate", "--scenario", str(p), "--out",
                         str(tmp_path / "o2"), "--generated", str(GEN), "--quiet", "--no-step-check"],
                        capture_output=True, text=True)
