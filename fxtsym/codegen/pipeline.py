@@ -69,6 +69,7 @@ class Plan:
     units: dict
     control_rate: float
     functions: dict = field(default_factory=dict)   # precision -> [casadi.Function], C names
+    python_functions: dict = field(default_factory=dict)   # precision -> [casadi.Function], .casadi only
 
 
 def _renamed(f: ca.Function, name: str) -> ca.Function:
@@ -145,6 +146,18 @@ def plan(scenario_path=None, *, controller=None, extra_functions=None) -> Plan:
         fs += list((extra_functions or {}).get(prec, ()))
         _check_functions(fs)
         p.functions[prec] = fs
+        # the other position law, for comparisons on the Python side only (not in the C library)
+        if prec == "double":
+            other = "paper44" if law == "derived" else "derived"
+            try:
+                alt = controller.build_step(sc, prec, law=other)
+            except TypeError:
+                alt = None
+            if alt is not None:
+                _check_io(alt, STEP_IO, sizes, "controller step function")
+                alt = _renamed(alt, f"fxt_quav_step_{other}_kernel")
+                _check_functions([alt])
+                p.python_functions[prec] = [alt]
     return p
 
 
@@ -192,7 +205,7 @@ def render(p: Plan) -> dict:
                              "fxt_quav_safe_command", "fxt_tau_eval", "fxt_phi_eval", "fxt_h_eval"]}
         add(f"{prec}/fxt.h", _text(h), kind="c-header", precision=prec, api=api)
         add(f"{prec}/fxt.c", _text(c), kind="c-source", precision=prec, api=api)
-        for f in fs:
+        for f in fs + p.python_functions.get(prec, []):
             check_path_component(f.name() + ".casadi", "casadi file name")
             add(f"casadi/{prec}/{f.name()}.casadi", _saved(f), kind="casadi-function", precision=prec,
                 function=f.name(), **_io(f))

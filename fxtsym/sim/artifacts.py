@@ -14,11 +14,10 @@ import casadi as ca
 
 from ..errors import InputError
 
-__all__ = ["Artifacts", "load_artifacts", "STEP", "RESET", "STEP_PAPER44"]
+__all__ = ["Artifacts", "load_artifacts", "STEP", "RESET"]
 
 STEP = "fxt_quav_step_kernel"
 RESET = "fxt_quav_reset_kernel"
-STEP_PAPER44 = "fxt_quav_step_paper44_kernel"
 
 
 @dataclass(frozen=True)
@@ -48,7 +47,12 @@ class Artifacts:
 
     @property
     def law(self) -> str:
-        return self.manifest.get("law", "derived")
+        """The position law of the C library and of ``fxt_quav_step_kernel``."""
+        return self.manifest.get("scenario", {}).get("law", "derived")
+
+    def step_name(self, law: str) -> str:
+        """The .casadi step kernel for a position law (the other law is saved for Python only)."""
+        return STEP if law == self.law else f"fxt_quav_step_{law}_kernel"
 
 
 def load_artifacts(folder) -> Artifacts:

@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import InputError
 from ..quadrotor.controller import LAYOUT, params_vector, size
 from ..scenario import Scenario
-from .artifacts import RESET, STEP, STEP_PAPER44, Artifacts
+from .artifacts import RESET, Artifacts
 from .model import initial_plant_state, period_function, reference_function
 
 __all__ = ["SimResult", "simulate", "check_positive"]
@@ -103,7 +103,7 @@ class _CasadiRollout:
     """mapaccum of one closed-loop control period built from the saved .casadi controller."""
 
     def __init__(self, scn, art: Artifacts, dt, h, nsub, law, chunk):
-        step = art.function(STEP if law == "derived" else STEP_PAPER44)
+        step = art.function(art.step_name(law))
         self.reset = art.function(RESET)
         period = period_function(scn, h, nsub)
         ref = reference_function(scn)

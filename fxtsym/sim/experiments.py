@@ -23,7 +23,6 @@ import numpy as np  # noqa: E402
 import sympy as sp  # noqa: E402
 
 from .. import scenario as S  # noqa: E402
-from .artifacts import STEP_PAPER44  # noqa: E402
 from .engine import simulate  # noqa: E402
 from .metrics import metrics  # noqa: E402
 
@@ -154,8 +153,9 @@ def parameter_sweep(scn, art, backend):
 
 
 def law_sweep(scn, art):
-    if not art.casadi_path(STEP_PAPER44).is_file():
-        return {"rows": [], "note": f"{STEP_PAPER44}.casadi not in the generated folder"}
+    missing = [law for law in ("derived", "paper44") if not art.casadi_path(art.step_name(law)).is_file()]
+    if missing:
+        return {"rows": [], "note": f"no step kernel for law {missing[0]!r} in the generated folder"}
     rows = []
     for law in ("derived", "paper44"):
         rows.append(_row(law, metrics(simulate(scn, art, backend="casadi", law=law))))
