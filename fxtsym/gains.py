@@ -5,9 +5,9 @@ Attitude axis i (s_omega,i, eq. (53)): Lemma 2.2 with k = K0[i], delta = sup|d3i
 acceleration, i.e. after the unit conversion of the scenario).
 
 The disturbance bounds are computed from the scenario's signals over the horizon
-[0, simulation.duration]: a dense sample refined by a bounded scalar optimisation around the
-best samples (:func:`disturbance_bounds`).  They are estimates of the supremum, not rigorous
-upper bounds; ``fxtsym verify`` reports rigorous ones.
+[0, simulation.duration] (:func:`disturbance_bounds`): proved upper bounds by interval
+(arb) branch and bound (:mod:`fxtsym.bounds`), with a dense-sample estimate only as a flagged
+fallback for expressions the interval evaluator cannot handle.
 """
 from __future__ import annotations
 
@@ -19,6 +19,7 @@ import sympy as sp
 from scipy.optimize import minimize_scalar
 
 from . import conditions as C
+from .bounds import UnsupportedExpression, sup_abs
 from .general import SlidingGains
 from .scenario import T, Scenario
 
@@ -43,21 +44,65 @@ def _sup_abs(expr, t_end, n=20001):
     return best, arg
 
 
-def disturbance_bounds(scn: Scenario, horizon: float | None = None) -> dict:
-    """sup over [0, horizon] of |d1|, |d1'|, |d2|, |d3| per axis (d2, d3 in the units of (32), (34))."""
+def disturbance_bounds(scn: Scenario, horizon: float | None = None, *, rigorous: bool = True) -> dict:
+    """Upper bounds of sup over [0, horizon] of |d1|, |d1'|, |d2|, |d3| per axis (d2, d3 in the units of (32), (34)).
+
+    With ``rigorous`` (the default) every bound is an arb branch-and-bound enclosure
+    [lower, upper] of the supremum (:func:`fxtsym.bounds.sup_abs`); the returned ``d1``,
+    ``d1_dot``, ``d2``, ``d3`` are the proved upper ends (rounded up, so |d(t)| < bound strictly),
+    ``<key>_lower`` the proved lower ends and ``<key>_argmax`` where the lower end is attained.
+    ``d_s`` is the proved upper bound of sup |d1' + d2| itself (compare (27), which adds the two
+    suprema).  A signal the arb compiler cannot handle falls back to the dense-sample estimate
+    and is named in ``not_rigorous`` (then ``method`` says so).
+    """
     t_end = scn.simulation.duration if horizon is None else float(horizon)
     d1 = scn.disturbances.d1
+    d1_dot = tuple(sp.diff(e, T) for e in d1)
+    d2 = scn.d2_accel()
     series = {
         "d1": d1,
-        "d1_dot": tuple(sp.diff(e, T) for e in d1),
-        "d2": scn.d2_accel(),
+        "d1_dot": d1_dot,
+        "d2": d2,
         "d3": scn.d3_accel(),
+        "d_s": tuple(a + b for a, b in zip(d1_dot, d2)),
     }
-    out = {"horizon": t_end, "method": "dense sample (20001 points) refined by bounded optimisation"}
+    out = {"horizon": t_end}
+    fallback = []
     for k, exprs in series.items():
-        vals = [_sup_abs(e, t_end) for e in exprs]
-        out[k] = [v for v, _ in vals]
-        out[k + "_argmax"] = [a for _, a in vals]
+        up, low, arg, conv = [], [], [], []
+        for i, e in enumerate(exprs):
+            enc = None
+            if rigorous:
+                try:
+                    enc = sup_abs(e, T, t_end)
+                except UnsupportedExpression:
+                    enc = None
+            if enc is not None and math.isfinite(enc.upper):
+                up.append(enc.upper)
+                low.append(enc.lower)
+                arg.append(enc.argmax)
+                conv.append(enc.converged)
+            else:
+                v, a = _sup_abs(e, t_end)
+                fallback.append(f"{k}[{i}]")
+                up.append(v)
+                low.append(v)
+                arg.append(a)
+                conv.append(False)
+        out[k] = up
+        out[k + "_lower"] = low
+        out[k + "_argmax"] = arg
+        out[k + "_converged"] = conv
+    out["not_rigorous"] = fallback
+    out["rigorous"] = rigorous and not fallback
+    if out["rigorous"]:
+        out["method"] = ("rigorous: arb ball arithmetic, branch and bound on [0, horizon] (natural and "
+                         "mean-value enclosures); bounds are proved upper ends of sup|d|")
+    elif rigorous:
+        out["method"] = ("rigorous arb branch and bound, except " + ", ".join(fallback)
+                         + " (dense-sample estimates, not proved)")
+    else:
+        out["method"] = "dense sample (20001 points) refined by bounded optimisation (estimate, not proved)"
     return out
 
 
