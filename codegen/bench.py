@@ -135,7 +135,6 @@ def main(argv=None) -> int:
             per_step, per_fn, stack = m4f_instructions(gen, work, args.steps)
             res["m4f_instructions"] = per_step
             res["m4f_stack_bytes"] = stack
-            total = sum(per_fn.values())
             res["m4f_instructions_by_function"] = {k: round(v / args.steps, 1) for k, v in per_fn.most_common(12)}
             lib_text, linked_text, frames, ext = m4f_text(gen, work)
             res["m4f_text_bytes"] = lib_text
@@ -164,7 +163,7 @@ def main(argv=None) -> int:
               f"{res['m4f_text_linked_bytes']} bytes")
         print(verdict("m4f_stack_bytes", "bytes"))
         fr = res["m4f_stack_frames"]
-        print(f"    -fstack-usage frames: " + ", ".join(f"{k} {v}" for k, v in sorted(fr.items())) +
+        print("    -fstack-usage frames: " + ", ".join(f"{k} {v}" for k, v in sorted(fr.items())) +
               " (+ the libm callee's frame; the measured figure includes it)")
         print(f"    float library external symbols: {' '.join(res['m4f_external_symbols'])}")
     missed = [k for k in TARGETS if k in res and res[k] is not None and res[k] > TARGETS[k]]

@@ -96,7 +96,6 @@ def _rel(a, b):
 
 
 def _plant_numeric():
-    import casadi as ca
     from .quadrotor.plant import plant_function
     F = plant_function()
     rng = np.random.default_rng(rng_seed)
@@ -328,7 +327,6 @@ def _laws_numeric():
     from .quadrotor.position import position_law, position_law_paper44
     rng = np.random.default_rng(rng_seed + 2)
     worst_d = worst_p = 0.0
-    T1 = math.tanh(1.0)
     from . import numeric
     for _ in range(20):
         G = SimpleNamespace(k_s1=rng.uniform(0.05, 1), lambda_s=rng.uniform(2, 4), lambda_x1=rng.uniform(2, 6),

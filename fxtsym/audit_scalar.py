@@ -144,10 +144,10 @@ def check_3_sm_mu(ctx):
                  f"F(x)/(x cosh^2 x^2) (SymPy) has the sign of G, negative on (0, s_m), positive after, and the "
                  f"function is even. Example mu(3) = {mu3f:.15g} (30/45 digits agree to {relmu:.1e})")
     out["3"] = ("holds" if proofs and sm_lt_1 else "unverifiable",
-                f"condition; checked: mu < 1 (see 'mu'), hence delta/mu > delta and k > delta/mu implies k > delta; "
-                f"mu is the minimum of |x|^(lambda tanh x^2), so k > delta/mu gives k|x|^(lambda tanh x^2) - delta >= "
-                f"k mu - delta > 0 for every x (used for the second term of (4)); s_m as printed is corrected "
-                f"(see 's_m')")
+                "condition; checked: mu < 1 (see 'mu'), hence delta/mu > delta and k > delta/mu implies k > delta; "
+                "mu is the minimum of |x|^(lambda tanh x^2), so k > delta/mu gives k|x|^(lambda tanh x^2) - delta >= "
+                "k mu - delta > 0 for every x (used for the second term of (4)); s_m as printed is corrected "
+                "(see 's_m')")
     return out
 
 

@@ -26,27 +26,15 @@ import math
 from dataclasses import dataclass
 
 import sympy as sp
-from flint import arb, ctx, fmpq
+from flint import arb, fmpq
+
+from .certify import arb_precision
 
 __all__ = ["UnsupportedExpression", "compile_arb", "Enclosure", "sup_abs"]
 
 
 class UnsupportedExpression(ValueError):
     """The expression uses an operation that has no rigorous arb translation here."""
-
-
-class _prec:
-    def __init__(self, bits):
-        self.bits = int(bits)
-
-    def __enter__(self):
-        self.old = ctx.prec
-        ctx.prec = self.bits
-        return self
-
-    def __exit__(self, *exc):
-        ctx.prec = self.old
-        return False
 
 
 def _const(e):
@@ -191,7 +179,7 @@ def sup_abs(expr, sym, horizon: float, *, rtol: float = 1e-10, atol: float = 1e-
         df = compile_arb(sp.diff(expr, sym), sym)
     except UnsupportedExpression:       # no derivative enclosure: natural extension only
         df = None
-    with _prec(prec):
+    with arb_precision(prec):
         n_eval = 0
 
         def upper_on(lo, hi):

@@ -79,7 +79,7 @@ _DEFAULT_PREC = 64
 _R_DEFAULT = 2.0
 
 
-class _prec:
+class arb_precision:
     """Context manager: set flint.ctx.prec, restore on exit."""
 
     def __init__(self, bits):
@@ -329,7 +329,7 @@ def _choose_eps(c: arb):
 
 def _find_tail_counterexample(c: arb, R: float):
     """For c < -1/2: a point a >= R with psi(a) < 0 proved in arb (geometric search)."""
-    with _prec(max(ctx.prec, 128)):
+    with arb_precision(max(ctx.prec, 128)):
         for j in range(0, 2000):
             a = R * 2.0 ** (j / 8)
             if not math.isfinite(a) or a > 1e300:
@@ -407,7 +407,7 @@ def _certify(c: arb, lam_repr, c_repr: str, c_mp, R, min_width, max_boxes, prec,
     phi_up = phi_mp = phi_up_str = None
     if cex is not None:
         status = "counterexample"
-        with _prec(max(ctx.prec, 128)):
+        with arb_precision(max(ctx.prec, 128)):
             psib = _psi(arb(cex), c)
             phib = _phi_point(cex, c)
         phi_up_str = phib.upper().str(10, radius=False)
@@ -462,14 +462,14 @@ def certify_phi(lam: float | str = 3.0, R: float | None = None, *, prec: int = _
     lamf = check_lambda(lam)
     bits = int(prec)
     while True:
-        with _prec(bits):
+        with arb_precision(bits):
             c = _c_of_lam(lamf)
             if (c + 0.5 > 0) or (c + 0.5 < 0) or bits >= 4096:
                 break
         bits *= 2
     with mp.workdps(60):
         c_mp = mp.mpf(lamf) - 1 / mp.tanh(1)
-    with _prec(bits):
+    with arb_precision(bits):
         c = _c_of_lam(lamf)
         return _certify(c, lamf, mp.nstr(c_mp, 30), c_mp, R, min_width, max_boxes, bits, with_min)
 
@@ -481,7 +481,7 @@ def certify_lower_endpoint(R: float | None = None, *, prec: int = _DEFAULT_PREC)
     arb, so the same three-region proof applies; this shows the lower end of the positivity set
     is included.  The certificate's "lambda" is the string :data:`LAMBDA_LO_STR` and "c" is "-0.5".
     """
-    with _prec(prec):
+    with arb_precision(prec):
         c = arb(-0.5)
         return _certify(c, LAMBDA_LO_STR, "-0.5", mp.mpf(-0.5), R, 2.0 ** -44, 400_000, prec, True)
 
@@ -595,7 +595,7 @@ def check_certificate(cert: dict | PhiCertificate, *, depth: int = 12) -> bool:
 
 def _check_at(d: dict, prec: int, depth: int) -> bool:
     try:
-        with _prec(prec):
+        with arb_precision(prec):
             lam = d["lambda"]
             if lam == LAMBDA_LO_STR:
                 if float(d["c"]) != -0.5:

@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 import mpmath as mp
 
 from . import scalar as S
-from .errors import InputError
+from .errors import InputError, positive_finite
 
 TANH1 = math.tanh(1.0)
 
@@ -74,13 +74,7 @@ def _cond(id_, statement, lhs, op, rhs, detail=""):
 
 
 def _pos(name, v):
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}={v!r} is not a number; it must be a positive finite number") from None
-    if not math.isfinite(v) or v <= 0:
-        raise InputError(f"{name}={v!r} breaks the rule: must be a positive finite number")
-    return v
+    return positive_finite(name, v)
 
 
 def _nonneg(name, v):

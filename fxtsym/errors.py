@@ -19,3 +19,15 @@ class ScenarioError(FxtError, ValueError):
 
 class PlantError(FxtError, ValueError):
     """A user-supplied plant (12)-(13) breaks an assumption of Section II.B."""
+
+
+def positive_finite(name: str, value) -> float:
+    """``value`` as a float if it is a positive finite number; else InputError naming it and the rule."""
+    import math
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}={value!r} is not a number; rule: must be a positive finite number") from None
+    if not math.isfinite(v) or v <= 0:
+        raise InputError(f"{name}={value!r} breaks the rule: must be a positive finite number")
+    return v

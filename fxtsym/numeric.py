@@ -8,26 +8,19 @@ accuracy tests against mpmath also cover the generated kernels.
 from __future__ import annotations
 
 import functools
-import math
 
 import casadi as ca
 import numpy as np
 
 from . import scalar as S
-from .errors import InputError
+from .errors import InputError, positive_finite
 
 __all__ = ["tau", "phi", "h", "scalar_function", "check_lambda"]
 
 
 def check_lambda(lam, name: str = "lam") -> float:
     """Return ``lam`` as a float if it is a positive finite number, else raise InputError."""
-    try:
-        val = float(lam)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}={lam!r} is not a number; it must be a positive finite number") from None
-    if not math.isfinite(val) or val <= 0:
-        raise InputError(f"{name}={val!r} breaks the rule: must be a positive finite number")
-    return val
+    return positive_finite(name, lam)
 
 
 @functools.lru_cache(maxsize=None)

@@ -119,7 +119,7 @@ def envelope(width):
     dt in [1e-4, 0.02] s.  (The paper's law grows like |e_p|^9 -- a 10 m position error asks
     for 1e9 N -- so the float kernels overflow for errors of a few hundred metres.)"""
     P0 = default_params()
-    sx, sr, sy = field_slices("state"), field_slices("setpoint"), field_slices("meas")
+    sx, sy = field_slices("state"), field_slices("meas")
 
     def box(n, lo, hi):
         return st.lists(fl(lo, hi, width), min_size=n, max_size=n)

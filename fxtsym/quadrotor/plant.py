@@ -26,7 +26,7 @@ E3 = ca.DM([0, 0, 1])
 
 def plant_rhs(X, thrust, torque, d1, d2, d3, mass, gravity, M):
     """Right-hand side of (31)-(34); M is the 3x3 inertia matrix."""
-    p, v, q, w = X[0:3], X[3:6], X[6:10], X[10:13]
+    v, q, w = X[3:6], X[6:10], X[10:13]
     qn = quat_normalize(q)
     R = quat_to_rot(qn)
     p_dot = v + d1

@@ -19,7 +19,6 @@ to then is kept.
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -27,7 +26,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, positive_finite
 from ..quadrotor.controller import LAYOUT, params_vector, size
 from ..scenario import Scenario
 from .artifacts import RESET, Artifacts
@@ -40,13 +39,7 @@ NSP = size("setpoint")
 
 
 def check_positive(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}={value!r} is not a number; rule: must be a positive finite number") from None
-    if not math.isfinite(v) or v <= 0:
-        raise InputError(f"{name}={value!r} breaks the rule: must be a positive finite number")
-    return v
+    return positive_finite(name, value)
 
 
 @dataclass
