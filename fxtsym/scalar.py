@@ -216,12 +216,10 @@ def tau(x, lam, B=SYMPY):
     tau(x, lambda) = sign(x) tanh(|x|^(1/2))/tanh(1) |x|^(1/2 (1 - 2 tanh(x^2)/tanh(1)) + lambda tanh(x^2)).
 
     Odd, tau(0) = 0, tau(+-1) = +-1, and tau(x)/x -> 1/tanh(1) as x -> 0.  Evaluated as
-    |x| * [tanh(r)/r * |x|^(c tanh(x^2))] / tanh(1), the bracket in one exponential.
+    |x| * tanh(r)/r * |x|^(c tanh(x^2)) / tanh(1), the power and the |x| in one exponential.
     """
     a = B.abs(x)
-    # |x| * (tau/x): one exponential shared with phi; an overflow of the product gives inf, which
-    # sat() clamps (never inf * 0: tanhc_pow is finite and a is finite)
-    return B.sign(x) * B.sat(a * B.tanhc_pow(a, _c(lam, B), 0) / B.T1)
+    return B.sign(x) * B.sat(B.tanhc_pow(a, _c(lam, B), 1) / B.T1)
 
 
 def phi(x, lam, B=SYMPY):
