@@ -681,9 +681,11 @@ def _mp_dphi(a, c):
 
 
 def _grid():
+    # geometric below 0.005: for large lambda the dip of phi sits near a ~ c^(-1/2), e.g. 1e-3 for c = 1e6
+    small = [mp.power(10, -mp.mpf(j) / 25) for j in range(300, 58, -1)]   # [1e-12, 0.0048]
     lin = [mp.mpf(i) / 200 for i in range(1, 801)]                    # (0, 4]
     geo = [4 * mp.power(10, mp.mpf(j) / 50) for j in range(1, 301)]   # (4, 4e6]
-    return lin + geo
+    return small + lin + geo
 
 
 def _phi_min_c(c, dps):
@@ -724,8 +726,8 @@ def _phi_min_c(c, dps):
 def phi_min(lam) -> tuple[float, float]:
     r"""Global minimum of phi_lambda over R and a minimiser x >= 0 (mpmath, 30 and 45 digits).
 
-    Method: phi is evaluated on a grid of 1100 points of (0, 4e6] (step 0.005 up to 4, then
-    geometric), every grid-local minimum is refined by a bracketing root search on the closed form
+    Method: phi is evaluated on a grid of 1342 points of [1e-12, 4e6] (geometric below 0.005, step
+    0.005 up to 4, then geometric), every grid-local minimum is refined by a bracketing root search on the closed form
     phi' = (p/T1)(psi' + c G psi / a); x = 0 (phi(0) = 1/T1, a local maximum) and the limit at
     infinity (+oo if c > 1/2, 1/T1 if c = 1/2, 0 if c < 1/2) are compared too.  The computation is
     repeated at 45 digits and the two results must agree to 1e-25 (else RuntimeError).

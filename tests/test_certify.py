@@ -207,3 +207,10 @@ def test_inconclusive_path_and_precisions():
     for prec in (53, 80):
         c = C.certify_phi("3", prec=prec, with_min=False)
         assert c.positive and C.check_certificate(c.to_dict())
+
+
+def test_phi_min_finds_the_narrow_dip_of_large_lambda():
+    # for lambda = 1e6 the negative dip of phi sits near x ~ 4.5e-4, far below a uniform grid's step
+    m, x = C.phi_min(1e6)
+    assert m < 0 and 1e-4 < x < 1e-2
+    assert float(phi_ref(x, 1e6)) < 0
