@@ -70,6 +70,7 @@ class Plan:
     control_rate: float
     functions: dict = field(default_factory=dict)   # precision -> [casadi.Function], C names
     python_functions: dict = field(default_factory=dict)   # precision -> [casadi.Function], .casadi only
+    envelope: dict = field(default_factory=dict)    # input conditioning of the step: name -> (lo, hi)
 
 
 def _renamed(f: ca.Function, name: str) -> ca.Function:
@@ -135,7 +136,8 @@ def plan(scenario_path=None, *, controller=None, extra_functions=None) -> Plan:
     sizes.update(dt=1, state_next=sizes["state"], meas=sizes["meas"])
     p = Plan(scenario_name=sc.name, scenario_file=label, scenario_sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
              law=law, structs=structs, defaults=defaults, units=units,
-             control_rate=float(getattr(getattr(sc, "simulation", None), "control_rate", 0.0)))
+             control_rate=float(getattr(getattr(sc, "simulation", None), "control_rate", 0.0)),
+             envelope=dict(getattr(controller, "ENVELOPE", {})))
     for prec in PRECISIONS:
         fs = [numeric.scalar_function(n, prec) for n in SCALARS]
         step = controller.build_step(sc, prec)
@@ -213,7 +215,7 @@ def render(p: Plan) -> dict:
     readme = capi.render_template(
         "README.md.in", scenario=p.scenario_name, law=p.law, scenario_file=p.scenario_file,
         source_sha256=src_sha, casadi_version=ca.__version__, version=__version__,
-        structs_md=_structs_markdown(p), defaults_md=_defaults_markdown(p),
+        structs_md=_structs_markdown(p), defaults_md=_defaults_markdown(p), envelope_md=_envelope_markdown(p),
         control_rate=emit.double_literal(p.control_rate))
     add("README.md", _text(readme), kind="documentation")
 
@@ -243,6 +245,14 @@ def _structs_markdown(p: Plan) -> str:
             out.append(f"| `{name}` | {n} | {unit} |")
         out.append("")
     return "\n".join(out)
+
+
+def _envelope_markdown(p: Plan) -> str:
+    rows = ["| signal | clamped to |", "|---|---|"]
+    for name, (lo, hi) in p.envelope.items():
+        unit = p.units.get(name, "")
+        rows.append(f"| `{name}` | [{emit.double_literal(lo)}, {emit.double_literal(hi)}]{' ' + unit if unit else ''} |")
+    return "\n".join(rows) if p.envelope else "(no envelope)"
 
 
 def _defaults_markdown(p: Plan) -> str:

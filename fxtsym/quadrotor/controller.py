@@ -66,6 +66,7 @@ UNITS = {
     "torque": "N m (body)", "e_p": "m", "e_v": "m/s", "e_p_dot_hat": "m/s", "e_omega": "rad/s",
     "omega_d": "rad/s (desired frame)", "diff_L": "bound of the differentiated signal's 2nd derivative",
     "diff_velocity_aided": "1: velocity-aided, 0: plain", "initialized": "0 after reset, 1 after the first step",
+    "dt": "s", "u0": "m/s^2",
 }
 
 
