@@ -33,7 +33,7 @@ extern "C" {
 #define FXT_SCENARIO "paper_section4"          /**< scenario the defaults of fxt_quav_params_default come from */
 #define FXT_SCENARIO_paper_section4 1
 #define FXT_LAW "derived"                    /**< position law built into fxt_quav_step */
-#define FXT_SOURCE_SHA256 "9bcb5eff94646aec08c1cba9eabf7f30003569bc2055ba086343d12c074e192c" /**< sha256 of the fxtsym sources (see manifest.json) */
+#define FXT_SOURCE_SHA256 "dd312dbcd2b0487d2ffddab09a8bbe97bf6437ea8ad7eae1dfe462d1a1ea40cf" /**< sha256 of the fxtsym sources (see manifest.json) */
 #define FXT_QUAV_CONTROL_RATE_HZ 1000.0 /**< the scenario's control rate; dt = 1/rate (s) */
 
 /* ------------------------------------------------------------------ status codes */
@@ -43,7 +43,7 @@ extern "C" {
 #define FXT_ERR_DT          3  /**< dt is not > 0 */
 #define FXT_ERR_DOMAIN      4  /**< a scalar function's lam is not > 0 */
 #define FXT_ERR_KERNEL      5  /**< the CasADi kernel returned nonzero (does not happen with these kernels) */
-#define FXT_ERR_NONFINITE_OUTPUT 6 /**< finite but extreme inputs overflowed inside the kernel (see fxt_quav_step) */
+#define FXT_ERR_NONFINITE_OUTPUT 6 /**< safety net: the kernel produced NaN/Inf (only with unphysical params) */
 
 /* ------------------------------------------------------------------ vector sizes */
 #define FXT_QUAV_PARAMS_N 31
@@ -142,18 +142,18 @@ int fxt_quav_reset(const fxt_quav_params *params, fxt_quav_state *state);
  *    FXT_ERR_NULL                 a pointer is NULL;
  *    FXT_ERR_NONFINITE            a member of params, state, setpoint or measurement, or dt, is NaN/Inf;
  *    FXT_ERR_DT                   dt <= 0;
- *    FXT_ERR_NONFINITE_OUTPUT     finite but extreme inputs overflowed inside the kernel;
+ *    FXT_ERR_NONFINITE_OUTPUT     safety net: the kernel overflowed (only with unphysical params);
  *    FXT_ERR_KERNEL               internal safety net (does not happen).
  *  On any nonzero status the state is NOT modified and *command holds the SAFE COMMAND:
  *    thrust = mass * gravity (hover thrust) if params is not NULL and mass, gravity
  *    are finite and > 0, else 0; every other member (torque and all diagnostics) = 0.
  *  The safe command keeps the vehicle level-ish for a short time at best; the firmware must
  *  decide what to do (e.g. switch to a fallback controller, land).  No output is ever NaN/Inf.
- *  Inputs in the flight envelope (errors, velocities and rates of a few units, t >= 0,
- *  0 < dt <= 0.02 s, gains near the scenario's) give FXT_OK.  The law grows like |e_p|^9
- *  (a 10 m position error asks for ~1e9 N): saturate thrust and torque to the actuators'
- *  limits, and expect FXT_ERR_NONFINITE_OUTPUT for absurd inputs (float: position errors of
- *  ~1e3 m; double: time since reset t < -350 s or values ~1e20). */
+ *  With params near the scenario's, every finite state, setpoint and measurement and dt > 0
+ *  give FXT_OK: the kernel first clamps its inputs to an envelope far outside any flight
+ *  condition (README.md, "Range"), inside which the law is exactly the paper's.  The law grows
+ *  like |e_p|^9 (a 10 m position error asks for ~1e9 N): saturate thrust and torque to the
+ *  actuators' limits. */
 int fxt_quav_step(const fxt_quav_params *params, fxt_quav_state *state, const fxt_quav_setpoint *setpoint,
                   const fxt_quav_measurement *meas, fxt_real dt, fxt_quav_command *command);
 
