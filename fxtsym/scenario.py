@@ -125,7 +125,7 @@ class Scenario:
         """d2 as the acceleration that enters (32) (m/s^2)."""
         d = self.disturbances
         scale = 1 / sp.nsimplify(self.vehicle.mass) if d.d2_units == "N" else 1
-        return tuple(sp.simplify(x * scale) for x in d.d2)
+        return tuple(x * scale for x in d.d2)
 
     def d3_accel(self):
         """d3 as the angular acceleration that enters (34) (rad/s^2)."""

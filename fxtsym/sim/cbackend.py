@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import FxtError, InputError
 from ..quadrotor.controller import size
 from .artifacts import Artifacts
-from .model import reference_function, rk4_step_function
+from .model import disturbance_function, reference_function, rk4_step_function
 
 __all__ = ["CRollout", "NLOG"]
 
@@ -45,6 +45,8 @@ _ROLLOUT_C = r"""
 #define W_REF %(w_ref)d
 #define IW_RK4 %(iw_rk4)d
 #define IW_REF %(iw_ref)d
+#define W_DIST %(w_dist)d
+#define IW_DIST %(iw_dist)d
 
 static int all_finite(const double *v, int n) {
   int i;
@@ -68,14 +70,15 @@ int fxtsim_rollout(const double *pvec, double *xc, double *xp, double t0, double
                    int n, double *log, int *status) {
   fxt_quav_params P; fxt_quav_state S; fxt_quav_setpoint R; fxt_quav_measurement Y; fxt_quav_command U;
   double spv[FXT_QUAV_SETPOINT_N], cmdv[FXT_QUAV_COMMAND_N], d1[3], d2[3], d3[3], xn[13], thrust, tq[3];
-  double w_rk4[W_RK4 + 1], w_ref[W_REF + 1];
-  casadi_int iw_rk4[IW_RK4 + 1], iw_ref[IW_REF + 1];
+  double da[9], dm[9], db[9];
+  double w_rk4[W_RK4 + 1], w_ref[W_REF + 1], w_dist[W_DIST + 1];
+  casadi_int iw_rk4[IW_RK4 + 1], iw_ref[IW_REF + 1], iw_dist[IW_DIST + 1];
   const double *arg[8]; double *res[8];
   int k, i;
   fxt_quav_params_unpack(pvec, &P);
   fxt_quav_state_unpack(xc, &S);
   for (k = 0; k < n; ++k) {
-    double t = t0 + dt * k, ti, hh = h;
+    double t = t0 + dt * k, ti, tm, tb, hh = h;
     double *row = log + (long)k * NLOG;
     arg[0] = &t; res[0] = spv; res[1] = d1; res[2] = d2; res[3] = d3;
     fxtsim_reference(arg, res, iw_ref, w_ref, 0);
@@ -90,12 +93,21 @@ int fxtsim_rollout(const double *pvec, double *xc, double *xp, double t0, double
     memcpy(row + 14 + FXT_QUAV_COMMAND_N, spv, FXT_QUAV_SETPOINT_N * sizeof(double));
     memcpy(row + 14 + FXT_QUAV_COMMAND_N + FXT_QUAV_SETPOINT_N, d1, 3 * sizeof(double));
     thrust = cmdv[0]; tq[0] = cmdv[1]; tq[1] = cmdv[2]; tq[2] = cmdv[3];
+    arg[0] = &t; res[0] = da;
+    fxtsim_disturbance(arg, res, iw_dist, w_dist, 0);
     for (i = 0; i < nsub; ++i) {
       ti = t + i * h;
-      arg[0] = xp; arg[1] = &thrust; arg[2] = tq; arg[3] = &ti; arg[4] = &hh;
+      tm = ti + 0.5 * h;
+      tb = t + (i + 1) * h;
+      arg[0] = &tm; res[0] = dm;
+      fxtsim_disturbance(arg, res, iw_dist, w_dist, 0);
+      arg[0] = &tb; res[0] = db;
+      fxtsim_disturbance(arg, res, iw_dist, w_dist, 0);
+      arg[0] = xp; arg[1] = &thrust; arg[2] = tq; arg[3] = da; arg[4] = dm; arg[5] = db; arg[6] = &hh;
       res[0] = xn;
       fxtsim_rk4(arg, res, iw_rk4, w_rk4, 0);
       memcpy(xp, xn, 13 * sizeof(double));
+      memcpy(da, db, 9 * sizeof(double));
     }
     if (!all_finite(xp, 13)) { fxt_quav_state_pack(&S, xc); return k + 1; }
   }
@@ -116,21 +128,24 @@ int fxtsim_rollout(const double *pvec, double *xc, double *xp, double t0, double
 
 
 def _kernels_source(scn, tmp: Path):
-    rk4 = rk4_step_function(scn)
-    ref = reference_function(scn)
-    rk4 = ca.Function("fxtsim_rk4", rk4.sx_in(), rk4.call(rk4.sx_in()), rk4.name_in(), rk4.name_out())
-    ref = ca.Function("fxtsim_reference", ref.sx_in(), ref.call(ref.sx_in()), ref.name_in(), ref.name_out())
+    def renamed(f, name):
+        return ca.Function(name, f.sx_in(), f.call(f.sx_in()), f.name_in(), f.name_out(), {"cse": True})
+
+    rk4 = renamed(rk4_step_function(scn), "fxtsim_rk4")
+    ref = renamed(reference_function(scn), "fxtsim_reference")
+    dist = renamed(disturbance_function(scn), "fxtsim_disturbance")
     cg = ca.CodeGenerator("fxtsim_kernels.c", {"with_header": True, "casadi_int": "long long int"})
-    cg.add(rk4)
-    cg.add(ref)
+    for f in (rk4, ref, dist):
+        cg.add(f)
     cg.generate(str(tmp) + os.sep)
-    sizes = {"w_rk4": rk4.sz_w(), "w_ref": ref.sz_w(), "iw_rk4": rk4.sz_iw(), "iw_ref": ref.sz_iw()}
+    sizes = {"w_rk4": rk4.sz_w(), "w_ref": ref.sz_w(), "iw_rk4": rk4.sz_iw(), "iw_ref": ref.sz_iw(),
+             "w_dist": dist.sz_w(), "iw_dist": dist.sz_iw()}
     return {"fxtsim_kernels.c": (tmp / "fxtsim_kernels.c").read_text(),
             "fxtsim_kernels.h": (tmp / "fxtsim_kernels.h").read_text()}, sizes
 
 
 class CRollout:
-    def __init__(self, scn, art: Artifacts, dt, h, nsub, law):
+    def __init__(self, scn, art: Artifacts, dt, h, nsub, law, chunk=2000):
         if law != art.law:
             raise InputError(f"law={law!r}: the C backend runs the generated C, which was built with law "
                              f"{art.law!r}; rule: regenerate with that law, or use --backend casadi")
@@ -155,7 +170,7 @@ class CRollout:
             for name, text in files.items():
                 (stage / name).write_text(text)
             srcs = [n for n in sorted(files) if n.endswith(".c")]
-            cmd = [cc, "-std=c99", "-O2", "-shared", "-fPIC", "-o", "libfxtsim.so", *srcs, "-lm"]
+            cmd = [cc, "-std=c99", "-O3", "-fno-math-errno", "-shared", "-fPIC", "-o", "libfxtsim.so", *srcs, "-lm"]
             r = subprocess.run(cmd, cwd=stage, capture_output=True, text=True)
             if r.returncode != 0:
                 raise FxtError(f"compiling the c backend failed: {r.stderr.strip()[:2000]}")
@@ -170,7 +185,7 @@ class CRollout:
         self.lib.fxtsim_rollout.restype = ctypes.c_int
         self.lib.fxtsim_reset.argtypes = [dp, dp]
         self.h, self.nsub = h, nsub
-        self.chunk = 2000
+        self.chunk = int(chunk)
         self.nxc = size("state")
 
     @staticmethod
@@ -187,7 +202,7 @@ class CRollout:
         P = np.ascontiguousarray(P, dtype=float)
         xc = np.ascontiguousarray(xc, dtype=float).copy()
         xp = np.ascontiguousarray(xp, dtype=float).copy()
-        log = np.zeros((n, NLOG))
+        log = np.empty((n, NLOG))
         status = np.zeros(n, dtype=np.intc)
         done = self.lib.fxtsim_rollout(self._p(P), self._p(xc), self._p(xp), t0, dt, self.h, self.nsub, n,
                                        self._p(log), status.ctypes.data_as(ctypes.POINTER(ctypes.c_int)))

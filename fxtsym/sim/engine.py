@@ -150,7 +150,7 @@ def simulate(scn: Scenario, art: Artifacts, backend: str = "casadi", duration=No
         xc = np.array(eng.reset(P)).ravel()
     elif backend == "c":
         from .cbackend import CRollout
-        eng = CRollout(scn, art, dt, h, nsub, law)
+        eng = CRollout(scn, art, dt, h, nsub, law, chunk=max(chunk, 2000))
         xc = eng.reset(P)
     else:
         raise InputError(f"backend={backend!r} breaks the rule: 'casadi' or 'c'")
@@ -160,7 +160,7 @@ def simulate(scn: Scenario, art: Artifacts, backend: str = "casadi", duration=No
     logs, statuses = [], []
     done, diverged, message = 0, False, ""
     while done < n:
-        k = min(eng.chunk if backend == "casadi" else chunk, n - done)
+        k = min(eng.chunk, n - done)
         if backend == "casadi":
             carries, log = eng.run(P, xc, xp, done * dt, dt, k)
             status = np.zeros(k, dtype=int)
