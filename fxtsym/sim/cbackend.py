@@ -69,7 +69,7 @@ int fxtsim_reset(const double *pvec, double *xc) {
 int fxtsim_rollout(const double *pvec, double *xc, double *xp, double t0, double dt, double h, int nsub,
                    int n, double *log, int *status) {
   fxt_quav_params P; fxt_quav_state S; fxt_quav_setpoint R; fxt_quav_measurement Y; fxt_quav_command U;
-  double spv[FXT_QUAV_SETPOINT_N], cmdv[FXT_QUAV_COMMAND_N], d1[3], d2[3], d3[3], xn[13], thrust, tq[3];
+  double spv[FXT_QUAV_SETPOINT_N], cmdv[FXT_QUAV_COMMAND_N], d1[3], xn[13], thrust, tq[3];
   double da[9], dm[9], db[9];
   double w_rk4[W_RK4 + 1], w_ref[W_REF + 1], w_dist[W_DIST + 1];
   casadi_int iw_rk4[IW_RK4 + 1], iw_ref[IW_REF + 1], iw_dist[IW_DIST + 1];
@@ -80,7 +80,7 @@ int fxtsim_rollout(const double *pvec, double *xc, double *xp, double t0, double
   for (k = 0; k < n; ++k) {
     double t = t0 + dt * k, ti, tm, tb, hh = h;
     double *row = log + (long)k * NLOG;
-    arg[0] = &t; res[0] = spv; res[1] = d1; res[2] = d2; res[3] = d3;
+    arg[0] = &t; res[0] = spv; res[1] = d1;
     fxtsim_reference(arg, res, iw_ref, w_ref, 0);
     fxt_quav_setpoint_unpack(spv, &R);
     memcpy(Y.p, xp, 3 * sizeof(double)); memcpy(Y.v, xp + 3, 3 * sizeof(double));

@@ -105,7 +105,7 @@ class _CasadiRollout:
         tk = ca.MX.sym("t")
         P = ca.MX.sym("params", step.size1_in(0))
         xp, xc = carry[0:13], carry[13:]
-        sp_, d1, _, _ = ref(tk)
+        sp_, d1 = ref(tk)
         xc_next, cmd = step(P, xc, sp_, xp, dt)
         xp_next = period(xp, cmd[0], cmd[1:4], tk)
         log = ca.vertcat(tk, xp, cmd, sp_, d1)

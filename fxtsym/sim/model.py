@@ -7,13 +7,14 @@ artifacts); the controller always comes from generated/ (see :mod:`fxtsym.sim.ar
   held, the disturbances given at the step's three times; the quaternion is renormalised after
   every step.  ``sim_period`` chains ``nsub`` of them over one
   control period (zero-order hold).
-* ``sim_reference(t) -> (setpoint, d1, d2, d3)``: the controller's setpoint [p_d, v_d, a_d, psi_d,
-  psi_d_dot] and the disturbances in the units of (31)-(34).
+* ``sim_reference(t) -> (setpoint, d1)``: the controller's setpoint [p_d, v_d, a_d, psi_d,
+  psi_d_dot] and d1 (logged); ``sim_disturbance(t)``: [d1, d2, d3] in the units of (31)-(34).
 """
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import sympy as sp
 
 from ..general import sympy_to_casadi
 from ..quadrotor.plant import NX, plant_rhs
@@ -28,15 +29,13 @@ def _sig(exprs, t):
 
 
 def reference_function(scn: Scenario) -> ca.Function:
+    """``sim_reference(t) -> (setpoint, d1)``: the setpoint [p_d, v_d, a_d, psi_d, psi_d_dot] and d1 (for
+    the logs); the plant's disturbances come from :func:`disturbance_function`."""
     t = ca.SX.sym("t")
     p, v, a = scn.reference()
     psi = scn.trajectory.psi_d
-    import sympy as sp
     sp_vec = ca.vertcat(_sig(p, t), _sig(v, t), _sig(a, t), _sig((psi,), t), _sig((sp.diff(psi, T),), t))
-    d1 = _sig(scn.disturbances.d1, t)
-    d2 = _sig(scn.d2_accel(), t)
-    d3 = _sig(scn.d3_accel(), t)
-    return ca.Function("sim_reference", [t], [sp_vec, d1, d2, d3], ["t"], ["setpoint", "d1", "d2", "d3"])
+    return ca.Function("sim_reference", [t], [sp_vec, _sig(scn.disturbances.d1, t)], ["t"], ["setpoint", "d1"])
 
 
 def disturbance_function(scn: Scenario) -> ca.Function:
