@@ -1,13 +1,15 @@
-"""The assembled controller step: layout, hostile inputs, the differentiator, and a short hover check."""
+"""The assembled controller step: layout, hostile inputs, the first command against mpmath, hover, a yaw ramp."""
 import math
 
-import casadi as ca
+import mpmath as mp
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from fxtsym import scenarios as scenario
-from fxtsym.quadrotor import controller as C, differentiator as D, plant as PL
+from fxtsym.quadrotor import controller as C, plant as PL
+
+from reference import h_ref, phi_ref, tau_ref  # noqa: E402
 
 SCN = scenario.load()
 STEP = C.build_step(SCN)
@@ -30,16 +32,65 @@ def test_layout_sizes_and_names():
 
 
 def test_first_step_values():
+    """The whole first command from the paper scenario's initial state, against the law written out here with
+    the 50-digit mpmath tau, phi, h of tests/reference.py.  At t = 0: beta = beta_m, beta' = (beta_M - beta_m)
+    lambda_beta; the differentiator starts at z0 = e_p, z1 = 0, so e_p' = e_v; u_f = g e3 and psi_d = 0 give
+    R_df = I, and R_b = I, so u = u0 and f = m |u0|; omega_d = (-z'_y, z'_x, 0) with z' = gamma (u0 - g e3)/g
+    (the tilt rate of u_f/|u_f| along (40)); q_e = 1, e_omega = s_omega = -omega_d and, with omega_d' = 0 on
+    the first call, torque = M (-K0 tau(s_omega) - k_eps e_omega / 2)."""
     x0 = np.array(RESET(P)).ravel()
     y = np.concatenate([SCN.initial.p, SCN.initial.v, SCN.initial.q, SCN.initial.omega])
-    xn, cmd = STEP(P, x0, _setpoint(0.0), y, 1e-3)
+    sp0 = _setpoint(0.0)
+    xn, cmd = STEP(P, x0, sp0, y, 1e-3)
     cmd = C.unpack("command", np.array(cmd).ravel())
     xn = C.unpack("state", np.array(xn).ravel())
-    np.testing.assert_allclose(cmd["e_p"], [0.4, 0.55, 0.0])
-    # hover-like thrust with the unit quaternion: f = m |u| close to m g at t = 0
-    assert 0.8 * 4.34 * 9.81 < cmd["thrust"] < 1.5 * 4.34 * 9.81
-    assert xn["initialized"] == 1 and xn["t"] == pytest.approx(1e-3)
-    np.testing.assert_allclose(cmd["q_e"], [1, 0, 0, 0], atol=1e-12)
+    pg, ag, v = SCN.position, SCN.attitude, SCN.vehicle
+    g, m = v.gravity, v.mass
+    with mp.workdps(50):
+        b, bd = pg.beta_m, (pg.beta_M - pg.beta_m) * pg.lambda_beta
+        e_p = [mp.mpf(y[i]) - sp0[i] for i in range(3)]
+        e_v = [mp.mpf(y[3 + i]) - sp0[3 + i] for i in range(3)]
+        u0, s = [], []
+        for i in range(3):
+            si = e_v[i] + b * tau_ref(e_p[i], pg.lambda_x1)
+            sg = mp.sign(si)
+            f_i = -sp0[6 + i] - (g if i == 2 else 0)
+            u0.append(-(f_i + pg.K_s[i] * sg * h_ref(si, pg.lambda_s)
+                        + b * phi_ref(e_p[i], pg.lambda_x1) * (e_v[i] + pg.k_s1 * sg) + bd * tau_ref(e_p[i], pg.lambda_x1)))
+            s.append(si)
+        thrust = m * mp.sqrt(sum(u * u for u in u0))
+        zdot = [ag.gamma * u0[0] / g, ag.gamma * u0[1] / g]
+        w_d = [-zdot[1], zdot[0], mp.mpf(0)]
+        s_w = [-w for w in w_d]
+        torque = [v.inertia[i][i] * (-ag.K0[i] * tau_ref(s_w[i], ag.lambda_omega) - ag.k_eps * s_w[i] / 2)
+                  for i in range(3)]
+    f = lambda a: np.array([float(z) for z in a])
+    np.testing.assert_allclose(cmd["e_p"], f(e_p), rtol=1e-15)
+    np.testing.assert_allclose(cmd["e_v"], f(e_v), rtol=1e-15)
+    np.testing.assert_allclose(cmd["e_p_dot_hat"], f(e_v), rtol=1e-15)
+    np.testing.assert_allclose(cmd["s"], f(s), rtol=1e-13)
+    assert cmd["thrust"] == pytest.approx(float(thrust), rel=1e-13)
+    np.testing.assert_allclose(cmd["omega_d"], f(w_d), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(cmd["e_omega"], f(s_w), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(cmd["s_omega"], f(s_w), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(cmd["torque"], f(torque), rtol=1e-12)
+    np.testing.assert_allclose(cmd["q_e"], [1, 0, 0, 0], atol=1e-15)
+    # the state update: t, the exact ZOH of (40), the differentiator's Euler step (sigma = 0), omega_d
+    assert xn["initialized"] == 1 and xn["t"] == 1e-3
+    u0f = f(u0)
+    np.testing.assert_allclose(xn["u_f"], u0f + np.exp(-ag.gamma * 1e-3) * (np.array([0, 0, g]) - u0f), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(xn["z0"], f(e_p) + 1e-3 * f(e_v), rtol=1e-15)
+    np.testing.assert_array_equal(xn["z1"], 0.0)
+    np.testing.assert_allclose(xn["omega_d_prev"], cmd["omega_d"], rtol=0)
+    np.testing.assert_array_equal(xn["omega_d_dot"], 0.0)
+
+
+def test_reset_is_hover():
+    x0 = C.unpack("state", np.array(RESET(P)).ravel())
+    assert x0["t"] == 0 and x0["initialized"] == 0
+    np.testing.assert_array_equal(x0["u_f"], [0, 0, SCN.vehicle.gravity])
+    for k in ("z0", "z1", "omega_d_prev", "omega_d_dot"):
+        np.testing.assert_array_equal(x0[k], 0.0)
 
 
 finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
@@ -66,36 +117,55 @@ def test_step_is_finite_at_special_points():
         assert np.all(np.isfinite(np.array(cmd))), y
 
 
-def test_levant_differentiator_converges():
-    z0, z1, f, k, dt = (ca.SX.sym(n) for n in ("z0", "z1", "f", "k", "dt"))
-    F = ca.Function("d", [z0, z1, f, k, dt], list(D.differentiator_step(z0, z1, f, k, dt, 2.0, 1.1, 1.5)))
-    a, b = 0.0, 0.0
-    dt_ = 1e-4
-    errs = []
-    for i in range(40000):
-        t = i * dt_
-        sig = math.sin(t) + 0.5 * math.cos(1.3 * t)      # |f''| <= 1.85 < L = 2
-        a, b = (float(v) for v in F(a, b, sig, 0.0, dt_))
-        if t > 2.0:
-            errs.append(abs(b - (math.cos(t + dt_) - 0.65 * math.sin(1.3 * (t + dt_)))))
-    assert max(errs) < 5e-3
-
-
-def test_hover_is_held():
-    """Start at the set point with zero disturbance: the closed loop stays within 1 mm for 2 s."""
-    F = STEP
-    plant = PL.plant_function()
+def test_hover_is_an_exact_equilibrium():
+    """At the set point, at rest, level, without disturbance: s = 0 and sign(0) = 0, so u0 = g e3 and the command
+    is exactly (m g, 0) at every step (2 s), and (31)-(34) give x' = 0 there: the closed loop holds hover exactly."""
     x = np.array(RESET(P)).ravel()
-    X = np.r_[0, 0, 1.0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0]
-    sp_ = np.r_[0, 0, 1.0, np.zeros(6), 0, 0]
-    Mf = np.array(SCN.vehicle.inertia).ravel()
-    h = 1e-4
+    X = np.r_[0.3, -0.2, 1.0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0]
+    sp_ = np.r_[0.3, -0.2, 1.0, np.zeros(6), 0, 0]
+    mg = SCN.vehicle.mass * SCN.vehicle.gravity
     for k in range(2000):
-        xn, cmd = F(P, x, sp_, X, 1e-3)
-        x = np.array(xn).ravel(); c = np.array(cmd).ravel()
-        for _ in range(10):
-            f = lambda Z: np.array(plant(Z, c[0], c[1:4], np.zeros(3), np.zeros(3), np.zeros(3), 4.34, 9.81, Mf)).ravel()
-            k1 = f(X); k2 = f(X + h / 2 * k1); k3 = f(X + h / 2 * k2); k4 = f(X + h * k3)
-            X = X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            X[6:10] /= np.linalg.norm(X[6:10])
-    assert np.linalg.norm(X[0:3] - [0, 0, 1.0]) < 1e-3
+        xn, cmd = STEP(P, x, sp_, X, 1e-3)
+        x = np.array(xn).ravel()
+        c = C.unpack("command", np.array(cmd).ravel())
+        assert c["thrust"] == pytest.approx(mg, rel=1e-15) and np.all(np.abs(c["torque"]) <= 1e-15), k
+    xs = C.unpack("state", x)
+    assert xs["t"] == pytest.approx(2.0, rel=1e-12)
+    np.testing.assert_allclose(xs["u_f"], [0, 0, SCN.vehicle.gravity], rtol=0, atol=1e-15)
+    plant = PL.plant_function()
+    Mf = np.array(SCN.vehicle.inertia).ravel()
+    xdot = np.array(plant(X, mg, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), SCN.vehicle.mass,
+                          SCN.vehicle.gravity, Mf)).ravel()
+    np.testing.assert_allclose(xdot, 0.0, atol=1e-15)
+
+
+def test_yaw_ramp_omega_d_dot_and_torque():
+    """Hover at the set point while the yaw reference accelerates, psi_d = alpha t^2/2, and the vehicle follows it
+    exactly (q = yaw(psi_d), omega = psi_d' e3).  Then u_f stays g e3, R_df = Rz(psi_d), omega_d = psi_d' e3, the raw
+    difference of omega_d is alpha, and the filtered omega_d' of the k-th step is alpha (1 - exp(-w_c k dt)) in closed
+    form (first call 0); with no attitude error the torque (51) is the rigid-body torque M omega' + omega x M omega
+    that makes the body follow (Euler's equation), computed here with a non-diagonal inertia."""
+    alpha, dt, n = 0.8, 1e-3, 1500
+    Mi = np.array([[0.082, 0.001, -0.002], [0.001, 0.0845, 0.0005], [-0.002, 0.0005, 0.1377]])
+    Pm = P.copy()
+    Pm[2:11] = Mi.ravel()
+    wc = SCN.attitude.omega_d_dot_cutoff
+    x = np.array(RESET(Pm)).ravel()
+    for k in range(n):
+        t = k * dt
+        psi, psid = 0.5 * alpha * t * t, alpha * t
+        sp_ = np.r_[0, 0, 1.0, np.zeros(6), psi, psid]
+        y = np.r_[0, 0, 1.0, 0, 0, 0, math.cos(psi / 2), 0, 0, math.sin(psi / 2), 0, 0, psid]
+        xn, cmd = STEP(Pm, x, sp_, y, dt)
+        x = np.array(xn).ravel()
+        c = C.unpack("command", np.array(cmd).ravel())
+        xs = C.unpack("state", x)
+        wdd = alpha * (1 - math.exp(-wc * k * dt))
+        assert xs["omega_d_dot"][2] == pytest.approx(wdd, rel=1e-9, abs=1e-12), k
+        np.testing.assert_allclose(xs["omega_d_dot"][0:2], 0.0, atol=1e-9)
+        np.testing.assert_allclose(c["omega_d"], [0, 0, psid], rtol=0, atol=1e-12)
+        w = np.array([0, 0, psid])
+        want = Mi @ np.array([0, 0, wdd]) + np.cross(w, Mi @ w)
+        np.testing.assert_allclose(c["torque"], want, rtol=1e-9, atol=1e-12)
+        assert c["thrust"] == pytest.approx(SCN.vehicle.mass * SCN.vehicle.gravity, rel=1e-14)
+    assert xs["omega_d_dot"][2] > 0.99 * alpha          # the filter has converged (exp(-7.5) < 1e-3)
