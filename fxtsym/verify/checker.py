@@ -76,29 +76,56 @@ def _chk_dpsi(A: arb, c: arb) -> arb:
     return s[1]
 
 
-def _chk_box(lo: float, hi: float, c: arb, depth: int) -> bool:
+def _chk_psi_lower(lo: float, hi: float, c: arb):
+    """A proved lower bound (an exact arb number) of psi on [lo, hi]: the best of the natural enclosure,
+    monotonicity from the enclosure of psi' (min at an end) and the mean-value form; None if none is finite."""
     X = arb.union(arb(lo), arb(hi))
-    if _chk_psi(X, c) > 0:
-        return True
-    m = 0.5 * (lo + hi)
+    cands = [_chk_psi(X, c)]
     try:
         d = _chk_dpsi(X, c)
-    except ValueError:          # a series denominator ball contains 0 (box too wide): subdivide
+    except ValueError:          # a series denominator ball contains 0 (box too wide): natural enclosure only
         d = None
     if d is not None:
-        if d > 0 and _chk_psi(arb(lo), c) > 0:
+        if d > 0:
+            cands.append(_chk_psi(arb(lo), c))
+        elif d < 0:
+            cands.append(_chk_psi(arb(hi), c))
+        m = 0.5 * (lo + hi)
+        cands.append(_chk_psi(arb(m), c) + d * arb(0, 0.5 * (hi - lo)))
+    lows = [arb(v.lower()) for v in cands if v.is_finite()]
+    if not lows:
+        return None
+    best = lows[0]
+    for v in lows[1:]:
+        if v > best:
+            best = v
+    return best
+
+
+def _chk_p(X: arb, c: arb) -> arb:
+    """p = a^(c tanh(a^2)) > 0 on the ball X (a > 0), the factor with phi = p psi / tanh(1)."""
+    return X ** (c * (X * X).tanh())
+
+
+def _chk_box(lo: float, hi: float, c: arb, depth: int, phi_lb: float | None = None) -> bool:
+    """psi > 0 on [lo, hi], and, if ``phi_lb`` is given, phi = p psi/tanh(1) >= phi_lb there (the box's stated
+    lower bound); a box that fails is subdivided up to ``depth`` times (still a proof)."""
+    L = _chk_psi_lower(lo, hi, c)
+    if L is not None and L > 0:
+        if phi_lb is None:
             return True
-        if d < 0 and _chk_psi(arb(hi), c) > 0:
+        X = arb.union(arb(lo), arb(hi))
+        if arb(_chk_p(X, c).lower()) * L / arb(1).tanh() >= arb(phi_lb):
             return True
-        if (_chk_psi(arb(m), c) + d * arb(0, 0.5 * (hi - lo))) > 0:
-            return True
+    m = 0.5 * (lo + hi)
     if depth <= 0 or not (lo < m < hi):
         return False
-    return _chk_box(lo, m, c, depth - 1) and _chk_box(m, hi, c, depth - 1)
+    return _chk_box(lo, m, c, depth - 1, phi_lb) and _chk_box(m, hi, c, depth - 1, phi_lb)
 
 
-def _chk_near0(eps: float, c: arb) -> bool:
-    """Re-derivation of the near-0 bound (N1)-(N4) of :func:`near0_bound`, written separately."""
+def _chk_near0(eps: float, c: arb, stated: dict | None = None) -> bool:
+    """Re-derivation of the near-0 bound (N1)-(N4) of :func:`near0_bound`, written separately; the stated
+    ``psi_lower_bound`` and ``phi_lower_bound`` of the certificate (if present) must not exceed it."""
     E = arb(eps)
     if not (eps > 0 and E * E < arb(-1).exp()):        # eps <= e^(-1/2)  <=>  eps^2 <= 1/e
         return False
@@ -107,7 +134,16 @@ def _chk_near0(eps: float, c: arb) -> bool:
     F = 1 - 2 * cmax * s                               # 2 F
     low_tc = 1 - E / 3
     lb = (F * low_tc if F > 0 else F) + (1 - E)        # 2 LB
-    return bool(lb > 0)
+    if not lb > 0:
+        return False
+    for key, bound in (("psi_lower_bound", lb / 2),
+                       ("phi_lower_bound", (-cmax * E * E * (-E.log())).exp() * (lb / 2) / arb(1).tanh())):
+        v = (stated or {}).get(key)
+        if v is None:
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not arb(v) <= bound:
+            return False
+    return True
 
 
 def _chk_tail(R: float, c: arb) -> bool:
@@ -129,7 +165,9 @@ def check_certificate(cert, *, depth: int = 12) -> bool:
 
     For a positive certificate it checks: boxes are finite floats with lo < hi, the first lo is
     eps, each hi equals the next lo exactly, the last hi is R; psi > 0 on every box; the near-0
-    and tail premises.  For a negative certificate (positive False) it checks that phi at the
+    and tail premises; and every stated bound is a bound: phi >= the box's third number (its lower
+    bound of phi) on the box, the middle region's ``min_lower_bound`` <= every box bound, and the
+    near-0 ``psi_lower_bound``/``phi_lower_bound`` <= the bound the checker derives itself.  For a negative certificate (positive False) it checks that phi at the
     stored counterexample is < 0 by an arb upper bound.  Returns True iff the certificate's claim
     ("positive" or "counterexample") is verified; False otherwise (never raises on bad data).
     """
@@ -173,7 +211,7 @@ def _check_at(d: dict, prec: int, depth: int) -> bool:
             R = float(reg["tail"]["R"])
             if float(mid.get("eps", eps)) != eps or float(mid.get("R", R)) != R:
                 return False
-            if not _chk_near0(eps, c):
+            if not _chk_near0(eps, c, reg["near0"]):
                 return False
             if not _chk_tail(R, c):
                 return False
@@ -181,6 +219,7 @@ def _check_at(d: dict, prec: int, depth: int) -> bool:
             if not boxes:
                 return False
             prev = eps
+            lbs = []
             for b in boxes:
                 lo, hi = b[0], b[1]
                 if isinstance(lo, bool) or isinstance(hi, bool):
@@ -189,10 +228,21 @@ def _check_at(d: dict, prec: int, depth: int) -> bool:
                 if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi and lo == prev and lo > 0):
                     return False
                 prev = hi
+                lb = b[2] if len(b) > 2 else None
+                if lb is not None:
+                    if isinstance(lb, bool) or not isinstance(lb, (int, float)) or not math.isfinite(lb):
+                        return False
+                    lbs.append(float(lb))
             if prev != R:
                 return False
+            stated_min = mid.get("min_lower_bound")
+            if stated_min is not None:
+                if (isinstance(stated_min, bool) or not isinstance(stated_min, (int, float))
+                        or not (lbs and stated_min <= min(lbs))):
+                    return False
             for b in boxes:
-                if not _chk_box(float(b[0]), float(b[1]), c, depth):
+                lb = float(b[2]) if len(b) > 2 and b[2] is not None else None
+                if not _chk_box(float(b[0]), float(b[1]), c, depth, lb if lb is not None and lb > 0 else None):
                     return False
             return True
     except (KeyError, TypeError, ValueError, IndexError, AttributeError):
