@@ -13,6 +13,7 @@ is not x2; Remark 2.1), ``t`` is the time since t_0, and the gains are those of
 """
 from __future__ import annotations
 
+import heapq
 import math
 from dataclasses import dataclass, field, fields
 from typing import Callable
@@ -20,10 +21,12 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 import sympy as sp
+from flint import arb, ctx as flint_ctx
 
 from . import scalar as S
 from .errors import InputError, PlantError
 from .expressions import sympy_to_casadi
+from .intervals import UnsupportedExpression, compile_arb
 
 __all__ = ["SlidingGains", "Plant", "Shaping", "sliding_variable", "law20", "sliding_variable_function", "control_law_function"]
 
@@ -63,8 +66,10 @@ class Plant:
     """A plant of the form (12)-(13) with user-supplied f(x) and g(x).
 
     ``f`` and ``g`` map CasADi symbols (x1, x2) to SX scalars.  ``g_proof`` records how
-    g(x) != 0 was established: "proved" (SymPy), "sampled" (no zero found on a grid; not a
-    proof) or "constant".
+    g(x) != 0 was established: "proved" (SymPy, for all x), "interval" (proved on the box
+    [-sample_box, sample_box]^2 by interval arithmetic, nothing said outside it), "sampled" (no zero
+    found on a grid and by local minimisation of |g| from it; evidence, not a proof; callables and
+    expressions without an interval translation) or "constant".
     """
 
     f: Callable
@@ -123,13 +128,74 @@ def _prove_g_nonzero(g_expr, name, box):
             pt = next(iter(zeros)) if isinstance(zeros, sp.FiniteSet) else zeros
             raise PlantError(f"{name}: g(x) = {g_expr} vanishes at {free[0].name} in {pt}; "
                              f"(13) needs g(x) != 0 for all x")
-    xs = (Plant.X1, Plant.X2)
-    return _sample_g_nonzero(lambda a, b: sympy_to_casadi(g_expr, xs, (a, b)), name, box)
+    try:
+        return _interval_g_nonzero(g_expr, name, box)
+    except UnsupportedExpression:
+        xs = (Plant.X1, Plant.X2)
+        return _sample_g_nonzero(lambda a, b: sympy_to_casadi(g_expr, xs, (a, b)), name, box)
 
 
-def _sample_g_nonzero(g, name, box, n=81):
+def _refuse(name, a, b, why="changes sign or vanishes near"):
+    return PlantError(f"{name}: g(x) {why} x = ({a:g}, {b:g}); (13) needs g(x) != 0 for all x")
+
+
+def _interval_g_nonzero(g_expr, name, box, max_boxes=20_000, prec=64):
+    """g != 0 on the box [-box, box]^2, *proved* by branch and bound on arb enclosures of g (``"interval"``).
+
+    Each box's natural interval extension of g (:func:`fxtsym.core.intervals.compile_arb`) either has the sign
+    of g at the box's centre on the whole box, or the box is bisected along its longer side (best first: the
+    box where g may reach furthest to the other sign).  A box centre where g has the other sign, is 0 or is undefined refutes g != 0 (PlantError
+    naming the point); so does a zero that cannot be excluded down to boxes of relative width 1e-9 or within
+    ``max_boxes`` enclosures (|g| is then too small there for the division by g in (20) anyway).  Nothing is
+    said outside the box.  Raises UnsupportedExpression for an operation without an arb translation.
+    """
+    f = compile_arb(g_expr, (Plant.X1, Plant.X2))
+    old = flint_ctx.prec
+    flint_ctx.prec = prec
+    try:
+        def centre(a0, a1, b0, b1):
+            ma, mb = 0.5 * (a0 + a1), 0.5 * (b0 + b1)
+            v = f(arb(ma), arb(mb))
+            if not v.is_finite():
+                raise _refuse(name, ma, mb, "is not finite (or not defined) at")
+            if not (v > 0 or v < 0):
+                raise _refuse(name, ma, mb, "vanishes (to working precision) at")
+            return 1 if v > 0 else -1
+
+        B = float(box)
+        ref = centre(-B, B, -B, B)
+        # best first: the box where ref * g may be most negative is refined first, so that a region of the
+        # other sign is found (and named) before the search gives up near a zero
+        heap = [(-math.inf, 0, (-B, B, -B, B))]
+        n = 0
+        while heap:
+            _, _, (a0, a1, b0, b1) = heapq.heappop(heap)
+            n += 1
+            G = ref * f(arb.union(arb(a0), arb(a1)), arb.union(arb(b0), arb(b1)))
+            if G.is_finite() and G > 0:
+                continue
+            if centre(a0, a1, b0, b1) != ref:
+                raise _refuse(name, 0.5 * (a0 + a1), 0.5 * (b0 + b1))
+            if n >= max_boxes or max(a1 - a0, b1 - b0) < 1e-9 * B:
+                raise _refuse(name, 0.5 * (a0 + a1), 0.5 * (b0 + b1),
+                              "could not be proved nonzero (|g| too close to 0) near")
+            key = float(G.lower()) if G.is_finite() else -math.inf
+            ma, mb = 0.5 * (a0 + a1), 0.5 * (b0 + b1)
+            kids = [(a0, ma, b0, b1), (ma, a1, b0, b1)] if a1 - a0 >= b1 - b0 else [(a0, a1, b0, mb), (a0, a1, mb, b1)]
+            for k in kids:
+                heapq.heappush(heap, (key, n * 2 + len(heap), k))
+        return "interval"
+    finally:
+        flint_ctx.prec = old
+
+
+def _sample_g_nonzero(g, name, box, n=81, refine=16):
+    """No zero of g found on the box [-box, box]^2 (``"sampled"``: evidence, not a proof): g on an n x n grid has
+    one sign, and so does every local minimum of sign(g) g reached by L-BFGS-B from the ``refine`` grid points
+    where sign(g) g is smallest (a zero between grid points, e.g. two close roots, shows there)."""
     a, b = ca.SX.sym("x1"), ca.SX.sym("x2")
-    fn = ca.Function("g", [a, b], [g(a, b)])
+    gx = g(a, b)
+    fn = ca.Function("g", [a, b], [gx])
     grid = np.linspace(-box, box, n)
     X1, X2 = np.meshgrid(grid, grid)
     vals = np.asarray(fn(X1.reshape(1, -1), X2.reshape(1, -1))).ravel()
@@ -139,12 +205,18 @@ def _sample_g_nonzero(g, name, box, n=81):
     signs = np.sign(vals)
     if np.any(signs == 0) or np.any(signs != signs[0]):
         i = int(np.flatnonzero(signs != signs[0])[0]) if np.any(signs != signs[0]) else int(np.flatnonzero(signs == 0)[0])
-        raise PlantError(
-            f"{name}: g(x) changes sign or vanishes near x = ({X1.flat[i]:g}, {X2.flat[i]:g}); "
-            f"(13) needs g(x) != 0 for all x"
-        )
+        raise _refuse(name, X1.flat[i], X2.flat[i])
     if vals.size and np.all(vals == vals[0]):
         return "constant"
+    from scipy.optimize import minimize
+    s0 = float(signs[0])
+    jac = ca.Function("dg", [a, b], [ca.gradient(gx, ca.vertcat(a, b))])
+    obj = lambda z: s0 * float(fn(z[0], z[1]))
+    grad = lambda z: s0 * np.asarray(jac(z[0], z[1]), dtype=float).ravel()
+    for i in np.argsort(s0 * vals)[:refine]:
+        res = minimize(obj, [X1.flat[i], X2.flat[i]], jac=grad, method="L-BFGS-B", bounds=[(-box, box)] * 2)
+        if not np.isfinite(res.fun) or res.fun <= 0:
+            raise _refuse(name, res.x[0], res.x[1])
     return "sampled"
 
 

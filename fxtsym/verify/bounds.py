@@ -26,107 +26,22 @@ import math
 from dataclasses import dataclass
 
 import sympy as sp
-from flint import arb, fmpq
+from flint import arb
 
+from ..core.intervals import UnsupportedExpression, compile_arb as _compile
 from .checker import arb_precision
 
 __all__ = ["UnsupportedExpression", "compile_arb", "Enclosure", "sup_abs"]
 
 
-class UnsupportedExpression(ValueError):
-    """The expression uses an operation that has no rigorous arb translation here."""
-
-
-def _const(e):
-    if e.is_Integer:
-        return lambda t: arb(int(e))
-    if e.is_Rational:
-        q = fmpq(int(e.p), int(e.q))
-        return lambda t: arb(q)
-    if e.is_Float:
-        r = sp.Rational(e)            # the exact binary value of the Float
-        q = fmpq(int(r.p), int(r.q))
-        return lambda t: arb(q)
-    if e is sp.pi:
-        return lambda t: arb.pi()
-    if e is sp.E:
-        return lambda t: arb.const_e()
-    raise UnsupportedExpression(f"constant {e!r}")
-
-
-_UNARY = {
-    sp.sin: lambda a: a.sin(),
-    sp.cos: lambda a: a.cos(),
-    sp.tan: lambda a: a.tan(),
-    sp.exp: lambda a: a.exp(),
-    sp.log: lambda a: a.log(),
-    sp.tanh: lambda a: a.tanh(),
-    sp.sinh: lambda a: a.sinh(),
-    sp.cosh: lambda a: a.cosh(),
-    sp.atan: lambda a: a.atan(),
-    sp.Abs: lambda a: abs(a),
-    sp.sign: lambda a: a.sgn(),
-}
-
-
 def compile_arb(expr, sym):
-    """A function arb -> arb enclosing ``expr`` (a SymPy expression in ``sym``) on a ball.
+    """A function arb -> arb enclosing ``expr`` (a SymPy expression in ``sym``) on a ball
+    (:func:`fxtsym.core.intervals.compile_arb`).
 
     The ball passed for ``sym`` is the time box; its negative part is discarded (time is >= 0
     on every horizon used here), so sqrt(t), log(t) are not spoiled by outward rounding at 0.
     """
-    expr = sp.sympify(expr)
-
-    def build(e):
-        if e == sym:
-            return lambda t: t
-        if e.is_Number or e in (sp.pi, sp.E):
-            return _const(e)
-        if e.free_symbols - {sym}:
-            raise UnsupportedExpression(f"symbols {sorted(map(str, e.free_symbols - {sym}))} besides {sym}")
-        if e.is_Add:
-            fs = [build(a) for a in e.args]
-
-            def add(t, fs=fs):
-                s = fs[0](t)
-                for f in fs[1:]:
-                    s = s + f(t)
-                return s
-            return add
-        if e.is_Mul:
-            fs = [build(a) for a in e.args]
-
-            def mul(t, fs=fs):
-                s = fs[0](t)
-                for f in fs[1:]:
-                    s = s * f(t)
-                return s
-            return mul
-        if e.is_Pow:
-            b, x = e.args
-            fb = build(b)
-            if x.is_Integer:
-                n = int(x)
-                if n >= 0:
-                    return lambda t: fb(t) ** n
-                return lambda t: 1 / (fb(t) ** (-n))
-            if x.is_Rational and x.q <= 64:
-                p, q = int(x.p), int(x.q)
-                root = (lambda a: a.sqrt()) if q == 2 else (lambda a: a.root(q))
-                if p >= 0:
-                    return lambda t: root(fb(t)) ** p
-                return lambda t: 1 / (root(fb(t)) ** (-p))
-            fx = build(x)
-            if b is sp.E:
-                return lambda t: fx(t).exp()
-            return lambda t: (fx(t) * fb(t).log()).exp()      # b > 0 required (nan otherwise)
-        fn = _UNARY.get(e.func)
-        if fn is not None and len(e.args) == 1:
-            fa = build(e.args[0])
-            return lambda t: fn(fa(t))
-        raise UnsupportedExpression(f"operation {e.func.__name__} in {e}")
-
-    f = build(expr)
+    f = _compile(expr, (sym,))
 
     def call(t: arb) -> arb:
         return f(t.nonnegative_part())
