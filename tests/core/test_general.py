@@ -101,3 +101,59 @@ def test_gains_must_be_positive_finite(field, value):
     kw[field] = value
     with pytest.raises(InputError, match=field):
         SlidingGains(**kw)
+
+
+# ------------------------------------------------------------------------------------------------
+# the plant check g(x) != 0 with g that vanishes between the sample points of a grid
+# ------------------------------------------------------------------------------------------------
+
+X1, X2 = sp.symbols("x1 x2", real=True)
+
+
+@pytest.mark.parametrize("g_expr", [
+    (X1 - sp.Rational(1, 10)) * (X1 - sp.Rational(1, 5)) + X2**2 / 100,    # < 0 on x1 in (0.1, 0.2) near x2 = 0
+    (X2 - sp.Rational(1, 10)) * (X2 - sp.Rational(1, 5)) + X1**2 / 1000,     # the same across x2
+    1 - sp.Rational(11, 10) * sp.exp(-400 * (X1 - sp.Rational(13, 100)) ** 2 - 400 * (X2 - sp.Rational(31, 10)) ** 2),
+])
+def test_sympy_g_crossing_zero_between_grid_points_is_refused(g_expr):
+    # the 81 x 81 grid of [-10, 10]^2 has step 0.25; these g are positive at every grid point
+    grid = np.linspace(-10, 10, 81)
+    f = sp.lambdify((X1, X2), g_expr, "numpy")
+    A, B = np.meshgrid(grid, grid)
+    assert np.all(f(A, B) > 0)
+    with pytest.raises(PlantError, match="changes sign or vanishes near"):
+        Plant.from_sympy(X2, g_expr, name="narrow")
+
+
+def test_callable_g_crossing_zero_between_grid_points_is_refused():
+    grid = np.linspace(-10, 10, 81)
+    assert np.all((grid - 0.1) * (grid - 0.2) > 0)
+    with pytest.raises(PlantError, match="changes sign or vanishes near x = \\(0.15"):
+        Plant(f=lambda a, b: -a, g=lambda a, b: (a - 0.1) * (a - 0.2) + 0 * b, name="cb")
+
+
+def test_sympy_g_that_touches_zero_is_refused():
+    with pytest.raises(PlantError, match="g\\(x\\)"):
+        Plant.from_sympy(X2, (X1 - sp.Rational(3, 20)) ** 2 + (X2 - sp.Rational(1, 7)) ** 2, name="touch")
+
+
+@pytest.mark.parametrize("g_expr,proof", [
+    (2 + sp.cos(X1) * sp.sin(X2), "interval"),          # >= 1, SymPy's assumptions cannot tell
+    ((X1 - X2) ** 2 + sp.cos(X1) / 10 + sp.Rational(1, 5), "interval"),
+    (-3 - sp.tanh(X1 * X2), "interval"),
+    (2 + sp.sin(X1), "proved"),
+])
+def test_g_that_does_not_vanish_is_accepted_with_its_guarantee(g_expr, proof):
+    assert Plant.from_sympy(X2, g_expr).g_proof == proof
+
+
+def test_g_without_an_interval_translation_falls_back_to_sampling():
+    g = 2 + sp.Max(X1, X2) / 100                         # Max has no arb translation here
+    assert Plant.from_sympy(X2, g).g_proof == "sampled"
+    with pytest.raises(PlantError, match="changes sign or vanishes near"):
+        Plant.from_sympy(X2, (X1 - sp.Rational(1, 10)) * (X1 - sp.Rational(1, 5)) + sp.Max(X2, 0) ** 2 / 100)
+
+
+def test_g_with_a_pole_is_refused():
+    with pytest.raises(PlantError, match="not finite|changes sign"):
+        Plant.from_sympy(X2, 1 / (X1 - sp.Rational(1, 10)) + X2**2)
