@@ -235,7 +235,7 @@ def check_5_11(ctx):
     phi_code = zero(S.phi(x, lam) - printed11(x, lam, S.tau(x, lam)))
     ok5 = deriv_ok and odd and even11 and norm
     out = {}
-    out["5"] = ("corrected" if ok5 and lit1 == -1 else "unverifiable",
+    out["5"] = ("corrected" if ok5 and lit1 == -1 and code_same else "unverifiable",
                 f"printed (extracted): sign(x) tanh(|x|^1/2)/tanh1 |x|^1/2 (1 - 2^(tanh(x^2)/tanh1)) |x|^(lambda tanh x^2) "
                 f"is garbled: read literally it gives tau(1) = {lit1} (SymPy) and, since 2^(tanh(x^2)/tanh1) > 1 "
                 f"(exponent positive: {w_pos}), x tau(x) < 0 for all x != 0, so (6) would be unstable; its derivative is "
