@@ -36,16 +36,18 @@ def test_every_equation_and_claim_has_one_entry(entries, by_id):
         assert "the check raised" not in e["detail"], (e["id"], e["detail"])
 
 
-@pytest.mark.parametrize("eid,status", [
-    ("5", "corrected"), ("11", "holds"), ("44", "corrected"),
-    ("9", "fails"), ("10", "fails"), ("25", "fails"), ("g_inf", "fails"),
-    ("s_m", "corrected"), ("mu", "holds"), ("3", "holds"), ("4", "holds"), ("24", "holds"),
-    ("19", "holds"), ("26", "holds"), ("48", "holds"), ("49", "holds"), ("53", "holds"),
-    ("lemma2.3a", "holds"), ("lemma2.3b", "holds"), ("lemma2.2_fixed_time", "fails"),
-    ("lemma2.2_T2", "corrected"), ("thm2.1b", "fails"), ("ibar_approx", "unverifiable"),
-])
-def test_key_findings(by_id, eid, status):
-    assert by_id[eid]["status"] == status, by_id[eid]["detail"]
+#: the status of every entry: the audit's findings (README "What was reconstructed, chosen or changed",
+#: verify/README.md).  A change of any of them is a change of a finding and must be deliberate.
+_FAILS = {"9", "10", "25", "g_inf", "lemma2.2_fixed_time", "thm2.1b"}
+_CORRECTED = {"5", "44", "s_m", "lemma2.2_T2", "sec4_units"}
+_UNVERIFIABLE = {"ibar_approx"}
+EXPECTED = {i: ("fails" if i in _FAILS else "corrected" if i in _CORRECTED else
+                "unverifiable" if i in _UNVERIFIABLE else "holds") for i in EQUATION_IDS + CLAIM_IDS}
+
+
+@pytest.mark.parametrize("eid", list(EXPECTED))
+def test_key_findings(by_id, eid):
+    assert by_id[eid]["status"] == EXPECTED[eid], by_id[eid]["detail"]
 
 
 def test_details_carry_the_computed_values(by_id):
