@@ -13,8 +13,9 @@ Float tolerance (documented in codegen/README.md):
   |x| <= 1e6, 0.1 <= lam <= 6.3 -- beyond it float intermediates overflow/underflow where
   double ones do not (see FLOAT_DOMAIN_NOTE);
 * step function, float C against CasADi: every output field (e.g. ``torque``) within
-  STEP_FLOAT_RTOL = 1e-3 of the field's norm (measured worst 5e-5);
-* QEMU (newlib libm) against host (glibc libm) float: the same two tolerances.
+  STEP_FLOAT_RTOL = 2e-4 of the field's norm (measured worst 6e-5 on the 300 inputs of the host test, in
+  u_f and omega_d_dot: the law's sensitivity to the float32 rounding of its inputs; 1.4e-4 on 2000 inputs);
+* QEMU (newlib libm) against host (glibc libm) float: the same two tolerances (step measured 4e-6).
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ from fxtsym.codegen import build as B  # noqa: E402
 
 FLOAT_RTOL = 1e-4
 FLOAT_ATOL = 2.0 ** -147
-STEP_FLOAT_RTOL = 1e-3
+STEP_FLOAT_RTOL = 2e-4
 DOUBLE_RTOL = 1e-12
 FLT_MAX = float(np.finfo(np.float32).max)
 FLOAT_DOMAIN_NOTE = (

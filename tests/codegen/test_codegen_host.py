@@ -150,7 +150,9 @@ def test_scalar_wrappers_check_their_inputs(host_driver, tmp_path):  # noqa: F81
                 (3, [1.0, 0.0]), (4, [1.0, -1.0])]
         res = B.run_batch(host_driver[prec], recs, prec, tmp_path)
         assert [r[0] for r in res] == [0, 0, 0, 2, 2, 2, 4, 4]
-        assert res[1][1][0] == pytest.approx(1 / math.tanh(1.0), rel=1e-6) and res[2][1][0] == 1.0
+        # phi(0) = 1/tanh(1) and h(0) = 1 exactly (to the last bit of the precision)
+        want = 1 / math.tanh(1.0) if prec == "double" else float(np.float32(1 / math.tanh(1.0)))
+        assert res[1][1][0] == pytest.approx(want, rel=2.3e-16 if prec == "double" else 6e-8) and res[2][1][0] == 1.0
         assert all(r[1] == [0.0] for r in res[3:])
 
 

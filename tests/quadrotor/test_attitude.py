@@ -55,8 +55,9 @@ def test_quaternion_kinematics_48_49():
         dq = (np.array(qe(Rd_t(h), Rb_t(h))).ravel() - np.array(qe(Rd_t(-h), Rb_t(-h))).ravel()) / (2 * h)
         e = np.array(ew(Rd0, Rb0, wb0, wd0)).ravel()
         eta, eps = q0[0], q0[1:]
-        np.testing.assert_allclose(dq[0], -0.5 * eps @ e, atol=1e-7)
-        np.testing.assert_allclose(dq[1:], 0.5 * (eta * np.eye(3) + _skew(eps)) @ e, atol=1e-7)
+        # central difference with h = 1e-6: rounding eps/h ~ 2e-10 dominates (measured 9e-11)
+        np.testing.assert_allclose(dq[0], -0.5 * eps @ e, atol=1e-9)
+        np.testing.assert_allclose(dq[1:], 0.5 * (eta * np.eye(3) + _skew(eps)) @ e, atol=1e-9)
 
 
 def test_torque_51_gives_53():
@@ -107,7 +108,8 @@ def test_omega_d_is_the_exact_derivative_of_R_df():
         np.testing.assert_allclose(R0[:, 2], u_f / np.linalg.norm(u_f), atol=1e-12)    # (37) on u_f
         A = R0.T @ (Rp - Rm) / (2 * h)
         w = np.array([A[2, 1], A[0, 2], A[1, 0]])
-        np.testing.assert_allclose(np.array(W(u_f, u_fd, psi, psid)).ravel(), w, atol=1e-6)
+        # central difference with h = 1e-6: rounding eps/h ~ 2e-10 dominates (measured 2.1e-10)
+        np.testing.assert_allclose(np.array(W(u_f, u_fd, psi, psid)).ravel(), w, atol=2e-9)
 
 
 def test_desired_attitude_degenerate_inputs_are_finite():
@@ -125,4 +127,4 @@ def test_filter_discretisation_is_exact():
     from scipy.integrate import solve_ivp
     u0 = np.array([0.3, -1, 9.0]); uf0 = np.array([0, 0, 9.81])
     sol = solve_ivp(lambda t, y: -15.0 * (y - u0), (0, 0.01), uf0, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(np.array(f(uf0, u0)).ravel(), sol.y[:, -1], atol=1e-9)
+    np.testing.assert_allclose(np.array(f(uf0, u0)).ravel(), sol.y[:, -1], rtol=0, atol=1e-12)   # measured 4.5e-14

@@ -72,10 +72,10 @@ def ivp(x, act, t0, t1, mass=4.34, M=np.array(M_OFFDIAG), dfun=dist, drag=0.0):
 
 
 def test_rk4_step_matches_solve_ivp_to_its_truncation_error():
-    # 100 steps of h = 1 ms (0.1 s): RK4's global error is O(h^4); measured 2e-13
+    # 100 steps of h = 1 ms (0.1 s): RK4's global error is O(h^4); measured 1.5e-13
     x = rk4_run(X0, ACT, 0.3, 1e-3, 100)
     ref = ivp(X0, ACT, 0.3, 0.4)
-    assert np.abs(x - ref).max() < 2e-12
+    assert np.abs(x - ref).max() < 5e-13
 
 
 def test_rk4_is_fourth_order():

@@ -32,8 +32,9 @@ def test_backends_agree(art):
     rc = E.simulate(SCN, art, backend="c", duration=2.0)
     rp = E.simulate(SCN, art, backend="casadi", duration=2.0)
     assert rc.t.size == rp.t.size == 2000
-    assert np.abs(rc.x - rp.x).max() <= 1e-9
-    assert np.abs(rc.command - rp.command).max() <= 1e-9 * max(1.0, np.abs(rp.command).max())
+    # both evaluate the same generated operations in the same order: measured 7e-15 (state), 1e-15 (command)
+    assert np.abs(rc.x - rp.x).max() <= 1e-11
+    assert np.abs(rc.command - rp.command).max() <= 1e-11 * max(1.0, np.abs(rp.command).max())
     assert not rc.diverged and np.all(rc.status == 0)
 
 
@@ -44,8 +45,8 @@ def test_python_control_interconnect_agrees(art):
     resp = ct.input_output_response(sys_, T, 0, X0=I.initial_state(SCN, art))
     r = E.simulate(SCN, art, backend="casadi", duration=n / SCN.simulation.control_rate)
     Y = np.asarray(resp.outputs).T
-    assert np.abs(Y[:n] - r.x).max() <= 1e-9
-    assert np.abs(Y[n] - r.x_final).max() <= 1e-9
+    assert np.abs(Y[:n] - r.x).max() <= 1e-13          # measured 1.1e-16: the same Functions, called in a loop
+    assert np.abs(Y[n] - r.x_final).max() <= 1e-13
 
 
 def test_tracking_metrics_on_a_short_run(art):
