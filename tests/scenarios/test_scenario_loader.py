@@ -83,3 +83,21 @@ def test_cli_reports_a_malformed_scenario_in_one_line(tmp_path):
 def test_cli_help_lists_subcommands():
     r = subprocess.run([sys.executable, "-m", "fxtsym.cli", "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and "run" in r.stdout
+
+
+@pytest.mark.parametrize("scale,ok", [(1 + 1e-7, True), (1 - 5e-7, True), (1 + 2e-5, False), (1 - 2e-5, False),
+                                      (1.001, False)])
+def test_initial_quaternion_must_be_unit_to_1e_6(tmp_path, scale, ok):
+    """|q| within 1e-6 of 1 is accepted and normalised; further off is refused (a tolerance loosened a
+    thousandfold would accept 1 + 2e-5)."""
+    q = [scale * c for c in (0.6, 0.0, 0.8, 0.0)]
+    text = DEFAULT.replace("q = [1.0, 0.0, 0.0, 0.0]", "q = [%r, %r, %r, %r]" % tuple(q))
+    p = _write(tmp_path, text)
+    if ok:
+        s = scenario.load(p)
+        assert abs(sum(c * c for c in s.initial.q) - 1) < 1e-15
+        assert s.initial.q == pytest.approx((0.6, 0.0, 0.8, 0.0), abs=1e-15)
+    else:
+        with pytest.raises(ScenarioError, match="initial.q") as e:
+            scenario.load(p)
+        assert "unit quaternion" in str(e.value)
