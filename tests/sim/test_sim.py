@@ -50,9 +50,17 @@ def test_python_control_interconnect_agrees(art):
 
 
 def test_tracking_metrics_on_a_short_run(art):
-    m = metrics(E.simulate(SCN, art, backend="casadi", duration=4.0))
-    assert m["t_track_5cm"] is not None and m["t_track_5cm"] < 3.0
-    assert not m["nan"]
+    """The logged e_p is p - p_d of the logged state and setpoint, t_track_1cm is where its norm last reaches
+    1 cm (recomputed here from the state), and the paper's claim (under 3 s) holds on it."""
+    r = E.simulate(SCN, art, backend="casadi", duration=4.0)
+    m = metrics(r)
+    ep = r.x[:, 0:3] - r.setpoint[:, 0:3]
+    np.testing.assert_allclose(r.cmd("e_p"), ep, rtol=0, atol=1e-15)
+    n = np.linalg.norm(ep, axis=1)
+    for thr, key in ((0.01, "t_track_1cm"), (0.05, "t_track_5cm")):
+        last = np.flatnonzero(n >= thr)[-1]
+        assert m[key] == r.t[last + 1] and n[last + 1:].max() < thr
+    assert m["t_track_1cm"] < 3.0 and not m["nan"]
 
 
 def test_divergence_stops_with_time_and_state_and_keeps_results(tmp_path):
