@@ -132,9 +132,30 @@ def test_callable_g_crossing_zero_between_grid_points_is_refused():
         Plant(f=lambda a, b: -a, g=lambda a, b: (a - 0.1) * (a - 0.2) + 0 * b, name="cb")
 
 
-def test_sympy_g_that_touches_zero_is_refused():
-    with pytest.raises(PlantError, match="g\\(x\\)"):
+def _point(msg):
+    import re
+    return [float(v) for v in re.search(r"x = \(([^,]+), ([^)]+)\)", msg).groups()]
+
+
+def test_sympy_g_that_touches_zero_is_refused_near_the_zero():
+    with pytest.raises(PlantError, match="could not be proved nonzero") as e:
         Plant.from_sympy(X2, (X1 - sp.Rational(3, 20)) ** 2 + (X2 - sp.Rational(1, 7)) ** 2, name="touch")
+    a, b = _point(str(e.value))
+    assert abs(a - 0.15) < 1e-4 and abs(b - 1 / 7) < 1e-4 and str(e.value).startswith("touch: g(x)")
+
+
+def test_sympy_g_zero_at_a_box_centre_is_named():
+    with pytest.raises(PlantError, match="vanishes \\(to working precision\\) at x = \\(0, 0\\)"):
+        Plant.from_sympy(X2, X1 + X2)
+    with pytest.raises(PlantError) as e:
+        Plant.from_sympy(X2, X1 * X2 - sp.Rational(1, 4) + 0 * X2)       # one sign at the centre, the other nearby
+    a, b = _point(str(e.value))
+    assert (a * b - 0.25) * (-0.25) <= 0 or abs(a * b - 0.25) < 1e-9
+
+
+def test_g_whose_sign_sympy_decides_is_proved():
+    assert Plant.from_sympy(X2, 1 + X1**2 + X2**2).g_proof == "proved"
+    assert Plant.from_sympy(X2, -2 - sp.exp(X1 + X2)).g_proof == "proved"
 
 
 @pytest.mark.parametrize("g_expr,proof", [

@@ -135,6 +135,15 @@ def test_sup_abs_encloses_the_supremum(expr, true_sup):
         assert enc.lower <= true_sup <= enc.upper
 
 
+def test_enclosure_reports_its_fields():
+    enc = bounds.sup_abs(sp.sin(T) / 10, T, 10.0)
+    d = enc.as_dict()
+    assert d == {"lower": enc.lower, "upper": enc.upper, "argmax": enc.argmax, "boxes": enc.boxes,
+                 "evaluations": enc.evaluations, "converged": enc.converged}
+    assert abs(d["argmax"] - 3 * math.pi / 2) < 1e-3 or abs(d["argmax"] - math.pi / 2) < 1e-3
+    assert d["evaluations"] >= 64 and d["converged"] is True
+
+
 def test_sup_abs_refuses_unknown_operations():
     with pytest.raises(bounds.UnsupportedExpression):
         bounds.sup_abs(sp.gamma(T + 1), T, 1.0)
