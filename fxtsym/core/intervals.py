@@ -92,9 +92,7 @@ def compile_arb(expr, syms):
                 if p >= 0:
                     return lambda *a: root(fb(*a)) ** p
                 return lambda *a: 1 / (root(fb(*a)) ** (-p))
-            fx = build(x)
-            if b is sp.E:
-                return lambda *a: fx(*a).exp()
+            fx = build(x)                                        # (SymPy writes E**x as exp(x))
             return lambda *a: (fx(*a) * fb(*a).log()).exp()      # b > 0 required (nan otherwise)
         fn = _UNARY.get(e.func)
         if fn is not None and len(e.args) == 1:

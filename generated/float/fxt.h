@@ -33,7 +33,7 @@ extern "C" {
 #define FXT_SCENARIO "paper_section4"          /**< scenario the defaults of fxt_quav_params_default come from */
 #define FXT_SCENARIO_paper_section4 1
 #define FXT_LAW "derived"                    /**< position law built into fxt_quav_step */
-#define FXT_SOURCE_SHA256 "637ea26dc879edf537f6b7da26bc4025ca087512656e35ee1caa1671998a420b" /**< sha256 of the fxtsym sources (see manifest.json) */
+#define FXT_SOURCE_SHA256 "7e7f35b343f675589b1f6d130c143601eb7cb2b84b96941395c82d4411305001" /**< sha256 of the fxtsym sources (see manifest.json) */
 #define FXT_QUAV_CONTROL_RATE_HZ 1.0e+03F /**< the scenario's control rate; dt = 1/rate (s) */
 
 /* ------------------------------------------------------------------ status codes */

@@ -84,6 +84,19 @@ def test_g_that_vanishes_is_refused(g_expr):
         Plant.from_sympy(sp.Integer(0), sp.sympify(g_expr))
 
 
+def test_callable_g_zero_at_a_grid_point_is_named():
+    with pytest.raises(PlantError, match="changes sign or vanishes near x = \\(0, 0\\)"):
+        Plant(f=lambda a, b: a, g=lambda a, b: a * a + b * b, name="z")
+    with pytest.raises(PlantError, match="changes sign or vanishes near x = \\(-10, 2.5\\)"):
+        Plant(f=lambda a, b: a, g=lambda a, b: (b - 2.5) ** 2, name="z")
+
+
+def test_function_names():
+    assert sliding_variable_function().name() == "sliding_variable_14"
+    x1, x2 = sp.symbols("x1 x2", real=True)
+    assert control_law_function(Plant.from_sympy(-x1, 2 + sp.sin(x1), name="demo")).name() == "demo_law_20"
+
+
 def test_g_vanishing_callable_is_refused():
     with pytest.raises(PlantError, match="sign|vanish"):
         Plant(f=lambda a, b: a, g=lambda a, b: a * b, name="bad")

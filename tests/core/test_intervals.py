@@ -59,7 +59,10 @@ def test_constants_are_exact():
 def test_unsupported_operations_and_symbols_are_refused():
     with pytest.raises(UnsupportedExpression, match="operation"):
         compile_arb(sp.gamma(x), (x,))
-    with pytest.raises(UnsupportedExpression, match="besides"):
+    with pytest.raises(UnsupportedExpression, match=r"symbols \['y'\] besides x$"):
         compile_arb(x + y, (x,))
+    z = sp.Symbol("z")
+    with pytest.raises(UnsupportedExpression, match=r"symbols \['z'\] besides x, y$"):
+        compile_arb(x + y * z, (x, y))
     with pytest.raises(UnsupportedExpression, match="operation"):
         compile_arb(sp.Max(x, y), (x, y))

@@ -39,6 +39,23 @@ def test_rot_quat_roundtrip():
         assert min(np.abs(out - q).max(), np.abs(out + q).max()) < 1e-9
 
 
+def test_quaternion_conjugate_and_product():
+    P, Q = ca.SX.sym("p", 4), ca.SX.sym("q", 4)
+    F = _fn("f", [P, Q], [so3.quat_conj(Q), so3.quat_mul(P, Q), so3.quat_to_rot(so3.quat_conj(Q))])
+    for _ in range(20):
+        p, q = rng.normal(size=4), rng.normal(size=4)
+        c, pq, Rc = (np.array(v) for v in F(p, q))
+        np.testing.assert_array_equal(c.ravel(), [q[0], -q[1], -q[2], -q[3]])
+        # Hamilton product against SciPy's rotation composition (scalar-last there)
+        from scipy.spatial.transform import Rotation
+        r = (Rotation.from_quat([*p[1:], p[0]]) * Rotation.from_quat([*q[1:], q[0]])).as_quat()
+        want = np.r_[r[3], r[0:3]] * np.linalg.norm(p) * np.linalg.norm(q)
+        want = want if want @ pq.ravel() > 0 else -want
+        np.testing.assert_allclose(pq.ravel(), want, rtol=0, atol=1e-12)
+        Rq = np.array(_fn("R", [Q], [so3.quat_to_rot(Q)])(q))
+        np.testing.assert_allclose(Rc, Rq.T, rtol=0, atol=1e-12)
+
+
 def test_quaternion_kinematics_48_49():
     """eta' = -1/2 eps' e_omega, eps' = 1/2 (eta I + S(eps)) e_omega for the quaternion of R_e = R_d' R_b."""
     Rd = ca.SX.sym("Rd", 3, 3); Rb = ca.SX.sym("Rb", 3, 3); wb = ca.SX.sym("wb", 3); wd = ca.SX.sym("wd", 3)
