@@ -168,3 +168,13 @@ def test_disturbance_bounds_are_rigorous_upper_bounds():
     for k in ("d1_dot", "d2", "d3"):
         for i in range(3):
             assert est[k][i] <= b[k][i]
+
+
+def test_sup_abs_reports_an_unconverged_search_as_such():
+    enc = bounds.sup_abs(sp.sin(7 * T) * sp.exp(-T / 5) + sp.cos(3 * T) / 2, T, 10.0, max_evals=70, rtol=1e-14)
+    assert not enc.converged and enc.evaluations >= 70
+    ts = np.linspace(0, 10, 200001)
+    dense = float(np.max(np.abs(np.sin(7 * ts) * np.exp(-ts / 5) + np.cos(3 * ts) / 2)))
+    assert enc.lower <= dense <= enc.upper          # still a valid (wider) enclosure
+    with pytest.raises(ValueError, match="horizon"):
+        bounds.sup_abs(sp.sin(T), T, 0.0)

@@ -4,6 +4,7 @@ import json
 import math
 import os
 import sys
+import types
 
 import mpmath as mp
 import pytest
@@ -213,3 +214,29 @@ def test_phi_min_finds_the_narrow_dip_of_large_lambda():
     m, x = C.phi_min(1e6)
     assert m < 0 and 1e-4 < x < 1e-2
     assert float(phi_ref(x, 1e6)) < 0
+
+
+@pytest.mark.parametrize("fail_first,frac", [(0, 1 / 4), (1, 1 / 16), (2, 1 / 64), (3, None)])
+def test_bracket_falls_back_to_narrower_brackets(monkeypatch, fail_first, frac):
+    """_bracket_end tries the fractions 1/4, 1/16, 1/64 of the 10^-digits width; an attempt whose two
+    certificates do not come out (here: forced inconclusive) is followed by the next, narrower one."""
+    orig = C.certify_phi
+    calls = []
+
+    def flaky(lam, **kw):
+        calls.append(lam)
+        if len(calls) <= 2 * fail_first:
+            return types.SimpleNamespace(positive=False, status="inconclusive", seconds=0.0, counterexample=None,
+                                         phi_counterexample_upper=None)
+        return orig(lam, **kw)
+    monkeypatch.setattr(C, "certify_phi", flaky)
+    lam_hi, _ = C.lambda_hi_estimate(40)
+    if frac is None:
+        with pytest.raises(RuntimeError, match="could not bracket"):
+            C._bracket_end(lam_hi, 6, "lo", "hi end")
+        return
+    b = C._bracket_end(lam_hi, 6, "lo", "hi end")
+    assert b.lo < float(lam_hi) < b.hi and b.inside == "lo" and b.exact == "hi end"
+    assert b.rel_width == pytest.approx(2 * frac * 1e-6, rel=1e-6)
+    assert b.phi_upper < 0 and phi_ref(b.counterexample_x, b.hi) < 0
+    assert len(calls) == 2 * fail_first + 2

@@ -223,3 +223,74 @@ def test_g_term_values():
         for i in (0, 1, 3, 10, 40):
             ref = (2 ** (1 / mp.mpf(2) ** (i + 1)) - 1) * 2 ** (i + 1) / 2 ** (i / mp.mpf(2) ** (i + 1))
             assert C.g_term(i) == pytest.approx(float(ref), rel=1e-14), i
+
+
+def test_the_printed_conditions_and_bounds_are_reported_with_their_statements():
+    """The report shows each condition as its printed statement and each bound with its formula; these are the
+    lines of `fxtsym verify` (report.md) and must name the right condition."""
+    conds, bounds = C.lemma21(3.0, 2.0, 0.5)
+    assert [(c.id, c.statement, c.op) for c in conds] == [
+        ("Lemma 2.1 (2)", "theta_max = lambda*tanh(1) > 1 (an admissible theta > 1 exists)", ">"),
+        ("Lemma 2.1 (3)", "k > delta/mu", ">")]
+    assert conds[0].detail == "lambda=3" and conds[1].detail == f"delta=0.5, mu={C.mu(3.0):.6g}"
+    assert [(b.id, b.statement) for b in bounds] == [("Lemma 2.1 (4)", "T <= 1/((k-delta)(theta-1)) + 1/(k mu - delta)")]
+    assert bounds[0].detail == f"theta -> {3 * math.tanh(1):.6g} (sup of admissible theta)"
+    assert C.lemma21(3.0, 2.0, 0.5, prefix="Attitude x")[0][0].id == "Attitude x (2)"
+    conds, bounds = C.lemma22(3.0, 2.0, 0.5)
+    assert [(c.id, c.statement) for c in conds] == [
+        ("Lemma 2.2 (7)", "theta_max = 2(lambda tanh(1) - 1) > 1 (an admissible theta > 1 exists)"),
+        ("Lemma 2.2 (8)", "k > 2 delta/mu")]
+    assert conds[0].detail == f"lambda=3; needs lambda > 1.5/tanh(1) = {1.5 / math.tanh(1):.6g}"
+    assert [b.id for b in bounds] == ["Lemma 2.2 T1", "Lemma 2.2 T2", "Lemma 2.2 (9)"]
+    assert bounds[0].statement == "time to |x| <= 1: T1 <= 2/((k-delta)(theta-1))"
+    assert bounds[1].statement == "time from |x| <= 1 to |x| <= a: T2 <= 2|ln a|/(k mu)"
+    assert bounds[2].statement == "T_max <= 2/((k-delta)(theta-1)) + g_inf/(2 k mu), if d = 0 after T1"
+    assert "g_inf of (10) diverges" in bounds[2].detail
+    g = SlidingGains(k_s=1.5, k_s1=0.1, lambda_s=2.4, lambda_x1=4.0, beta_m=1.0, beta_M=3.0, lambda_beta=2.0)
+    conds, bounds = C.theorem21(g, 0.15, 0.07, a=0.01)
+    assert [(c.id, c.statement) for c in conds] == [
+        ("(16)", "beta_M > beta_m"), ("(16)", "beta_m > 0"), ("(17)", "theta_x1,max = 2(lambda_x1 tanh(1) - 1) > 1"),
+        ("(22)", "theta_s,max = lambda_s tanh(1) > 1"), ("(23)", "k_s1 > 0"), ("(23)", "k_s > delta_s/mu_s")]
+    assert conds[2].detail == "lambda_x1=4" and conds[3].detail == "lambda_s=2.4"
+    assert conds[5].detail == f"delta_s = 0.15 + 0.07 = 0.22 (27), mu_s={C.mu(2.4):.6g}"
+    assert [b.id for b in bounds] == ["(24)", "(25) T_e1", "(25)", "(25) practical"]
+    assert bounds[1].detail.startswith("beta_s=") and "theta_x1 -> " in bounds[1].detail
+    assert bounds[3].statement == "time to |x1| <= 0.01: T_s,max + T_e1 + 2|ln a|/(beta_e mu_x1)"
+    assert conds[0].line() == "(16) beta_M > beta_m: 3 > 1 -> held"
+    assert bounds[0].as_dict()["value"] == bounds[0].value and C.Bound("x", "y", math.inf).as_dict()["value"] is None
+    assert conds[0].as_dict() == {"id": "(16)", "statement": "beta_M > beta_m", "lhs": 3.0, "op": ">", "rhs": 1.0,
+                                  "held": True, "detail": ""}
+
+
+def test_edge_cases_of_the_ultimate_bound():
+    # delta = 0: no default ultimate bound a, so no T2 (and no error)
+    conds, bounds = C.lemma22(3.0, 2.0, 0.0)
+    assert [b.id for b in bounds] == ["Lemma 2.2 T1", "Lemma 2.2 (9)"]
+    # a >= 1 is not an ultimate bound: reported as such, with no finite time
+    _, bounds = C.lemma22(3.0, 2.0, 0.5, a=1.0)
+    t2 = next(b for b in bounds if b.id.endswith("T2"))
+    assert math.isinf(t2.value) and t2.detail == "a=1 >= 1"
+    g = SlidingGains(k_s=1.5, k_s1=0.1, lambda_s=3.0, lambda_x1=3.0, beta_m=1.0, beta_M=3.0, lambda_beta=2.0)
+    for a in (1.0, 1.5):
+        assert "(25) practical" not in [b.id for b in C.theorem21(g, 0.1, 0.1, a=a)[1]]
+    # violated conditions: every bound infinite and the T_e1 detail says why
+    weak = SlidingGains(**{**g.as_dict(), "k_s": 0.1})
+    _, bounds = C.theorem21(weak, 0.1, 0.1, a=0.01)
+    assert [b.id for b in bounds] == ["(24)", "(25) T_e1", "(25)"]
+    assert all(math.isinf(b.value) for b in bounds) and bounds[1].detail == "conditions violated"
+    _, bounds = C.lemma21(3.0, 0.1, 0.5)
+    assert math.isinf(bounds[0].value) and bounds[0].detail == "conditions violated: no bound"
+
+
+@pytest.mark.parametrize("call,name", [
+    (lambda: C.lemma21(-1.0, 1.0, 0.1), "lambda"), (lambda: C.lemma21(3.0, 0.0, 0.1), "k"),
+    (lambda: C.lemma21(3.0, 1.0, -0.1), "delta"), (lambda: C.lemma22(-3.0, 1.0, 0.1), "lambda"),
+    (lambda: C.lemma22(3.0, -1.0, 0.1), "k"), (lambda: C.lemma22(3.0, 1.0, float("nan")), "delta"),
+    (lambda: C.lemma22(3.0, 1.0, 0.1, a=-0.5), "a"), (lambda: C.mu(0.0), "lambda"),
+    (lambda: C.theorem21(G, -0.1, 0.1), "delta1_dot"), (lambda: C.theorem21(G, 0.1, float("inf")), "delta2"),
+    (lambda: C.theorem21(G, 0.1, 0.1, a=0.0), "a"), (lambda: C.lemma21(3.0, 1.0, "x"), "delta"),
+])
+def test_bad_inputs_name_the_parameter(call, name):
+    with pytest.raises(InputError) as e:
+        call()
+    assert str(e.value).startswith(f"{name}=")
