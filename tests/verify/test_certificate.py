@@ -240,3 +240,70 @@ def test_bracket_falls_back_to_narrower_brackets(monkeypatch, fail_first, frac):
     assert b.rel_width == pytest.approx(2 * frac * 1e-6, rel=1e-6)
     assert b.phi_upper < 0 and phi_ref(b.counterexample_x, b.hi) < 0
     assert len(calls) == 2 * fail_first + 2
+
+
+def test_region_records_have_their_fields(cert3):
+    r = cert3.to_dict()["regions"]
+    assert set(r["near0"]) == {"eps", "eps_le_exp_minus_half", "eta", "F", "psi_lower_bound", "phi_lower_bound", "proved"}
+    assert set(r["tail"]) == {"R", "R_ge_2", "k_R_lower", "k_R_positive", "c_plus_half_lower", "c_ge_minus_half",
+                              "c_lt_minus_half", "case", "proved"}
+    assert set(r["middle"]) == {"eps", "R", "boxes", "evaluations", "methods", "complete", "min_lower_bound", "box_list"}
+    eps = r["near0"]["eps"]
+    with mp.workdps(30):
+        assert r["near0"]["eta"] >= float(eps**2 * -mp.log(eps)) and r["near0"]["eta"] == pytest.approx(
+            float(eps**2 * -mp.log(eps)), rel=1e-15)
+    assert r["tail"]["case"] == "c>=0" and r["tail"]["k_R_lower"] == pytest.approx(
+        8 - 2 * math.sqrt(2) - math.log(2) - 1.5 * math.log(2) - math.log(math.log(2)), rel=1e-14)
+
+
+def test_tail_premises_cases_and_soundness():
+    from flint import arb
+    assert C.tail_premises(2.0, arb(-0.25))["case"] == "-1/2<=c<0"
+    t = C.tail_premises(2.0, arb(-0.6))
+    assert t["case"] == "c<-1/2" and not t["proved"] and t["c_lt_minus_half"]
+    t = C.tail_premises(2.0, arb(-0.5, 1e-9))                        # straddles -1/2: not decided
+    assert t["case"] == "undecided" and not t["proved"]
+    assert not C.tail_premises(1.5, arb(1.0))["proved"] and C.tail_premises(3.0, arb(1.0))["proved"]
+
+
+def test_choose_eps_is_the_largest_dyadic_eps_with_psi_at_least_a_quarter():
+    from flint import arb
+    for lam in (0.82, 1.0, 3.0, 8.0, 8.134):
+        c = arb(lam) - 1 / arb(1).tanh()
+        eps, nb = C._choose_eps(c)
+        assert nb["proved"] and nb["_lbpsi"] >= 0.25 and math.log2(eps) == round(math.log2(eps)) and eps <= 0.5
+        wider = C.near0_bound(2 * eps, c)
+        assert eps == 0.5 or not (wider["proved"] and wider["_lbpsi"] >= 0.25), lam
+    # when no eps >= 2^-399 reaches 1/4, the first proved one is taken (c ~ 2.6e237: eps = 2^-399, psi >= 0.13)
+    eps, nb = C._choose_eps(arb(2.6e237))
+    assert eps == 2.0 ** -399 and nb["proved"] and 0 < nb["_lbpsi"] < 0.25
+    eps, nb = C._choose_eps(arb(1e300))                               # none at all: 2^-60, not proved
+    assert eps == 2.0 ** -60 and not nb["proved"]
+
+
+def test_min_width_stops_the_refinement():
+    c = C.certify_phi(3.0, R=64.0, min_width=4.0, with_min=False)
+    assert c.status == "inconclusive" and not c.positive
+    assert c.notes == ("box [0.25, 64.0] neither proved nor refuted at width 63.8",)
+    c = C.certify_phi(3.0, R=6.0, min_width=1.0, with_min=False)
+    assert c.status == "inconclusive" and "box [0.25, 0.96875]" in c.notes[0]
+
+
+def test_phi_min_bisection_fallback(monkeypatch):
+    """If the secant root search fails, phi_min falls back to bisection on the bracketing interval."""
+    orig = mp.findroot
+
+    def no_anderson(*a, **k):
+        if k.get("solver") == "anderson":
+            raise ValueError("anderson refused")
+        return orig(*a, **k)
+    want = C.phi_min(3.0)
+    monkeypatch.setattr(C.mp, "findroot", no_anderson)
+    got = C.phi_min(3.0)
+    assert got[0] == pytest.approx(want[0], rel=1e-14) and got[1] == pytest.approx(want[1], rel=1e-12)
+
+
+def test_admissible_design_range_default_is_six_digits():
+    r = C.admissible_design_range()
+    lo, hi = r["upper_exclusive_bracket"]
+    assert 1e-7 < (hi - lo) / hi <= 1e-6
