@@ -169,3 +169,25 @@ def test_yaw_ramp_omega_d_dot_and_torque():
         np.testing.assert_allclose(c["torque"], want, rtol=1e-9, atol=1e-12)
         assert c["thrust"] == pytest.approx(SCN.vehicle.mass * SCN.vehicle.gravity, rel=1e-14)
     assert xs["omega_d_dot"][2] > 0.99 * alpha          # the filter has converged (exp(-7.5) < 1e-3)
+
+
+def test_plant_function_is_31_34():
+    F = PL.plant_function()
+    assert F.name() == "quav_plant" and F.name_out() == ["xdot"]
+    assert F.name_in() == ["x", "thrust", "torque", "d1", "d2", "d3", "mass", "gravity", "inertia"]
+    assert [F.size1_in(i) for i in range(9)] == [13, 1, 3, 3, 3, 3, 1, 1, 9]
+    rng = np.random.default_rng(31)
+    M = np.array([[0.082, 0.001, -0.002], [0.001, 0.0845, 0.0005], [-0.002, 0.0005, 0.1377]])
+    for _ in range(5):
+        q = rng.normal(size=4)
+        x = np.r_[rng.normal(size=6), q, rng.normal(size=3)]
+        f, tq, d1, d2, d3 = 40 + rng.random(), rng.normal(size=3), rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+        out = np.array(F(x, f, tq, d1, d2, d3, 4.34, 9.81, M.ravel())).ravel()
+        from scipy.spatial.transform import Rotation
+        R = Rotation.from_quat([q[1], q[2], q[3], q[0]]).as_matrix()        # normalised by SciPy, as (32) does
+        w = x[10:13]
+        np.testing.assert_allclose(out[0:3], x[3:6] + d1, rtol=1e-15)
+        np.testing.assert_allclose(out[3:6], f / 4.34 * R[:, 2] - [0, 0, 9.81] + d2, rtol=1e-13, atol=1e-13)
+        eta, eps = q[0], q[1:4]
+        np.testing.assert_allclose(out[6:10], 0.5 * np.r_[-eps @ w, eta * w + np.cross(eps, w)], rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(out[10:13], np.linalg.solve(M, tq - np.cross(w, M @ w)) + d3, rtol=1e-12)

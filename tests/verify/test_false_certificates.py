@@ -197,3 +197,46 @@ def test_endpoint_certificate_cannot_be_moved():
     t = copy.deepcopy(e)
     t["lambda"] = 1 / math.tanh(1) - 0.5 - 1e-6
     assert phi_ref(200.0, t["lambda"]) < 0 and not check_certificate(t)
+
+
+def test_subdivision_depth_is_counted_per_bisection_level():
+    """The checker may bisect a box up to ``depth`` times.  A one-box cover of [1/8, 2] at lambda = 8.134 needs 11
+    levels (the dip of psi near x* = 0.364 is in the left half), four boxes at 8.13442 need 13: the default
+    depth 12 accepts the first and refuses the second (a proof it cannot complete is not accepted)."""
+    one = _uniform(8.134, 1, 0.125)
+    assert check_certificate(one, depth=11) and not check_certificate(one, depth=10)
+    assert check_certificate(one)
+    four = _uniform(8.13442, 4, 0.125)
+    assert check_certificate(four, depth=13) and not check_certificate(four, depth=12) and not check_certificate(four)
+
+
+def test_the_near0_bound_is_the_documented_one():
+    """psi >= LB = min((1 - eps/3) F, F) + (1 - eps)/2 on [0, eps], F = 1/2 - |c| (eps^2 + 2 eps^2 |ln eps|):
+    a stated bound just below LB is accepted, just above is refused (the checker proves no more than LB)."""
+    for lam in (3.0, 8.134, 0.82):
+        d = C.certify_phi(lam, with_min=False).to_dict()
+        eps = d["regions"]["near0"]["eps"]
+        with mp.workdps(40):
+            c = abs(mp.mpf(lam) - 1 / mp.tanh(1))
+            F = mp.mpf(1) / 2 - c * (eps**2 + 2 * eps**2 * abs(mp.log(eps)))
+            LB = min((1 - mp.mpf(eps) / 3) * F, F) + (1 - mp.mpf(eps)) / 2
+            PHI = mp.exp(-c * eps**2 * abs(mp.log(eps))) * LB / mp.tanh(1)
+        for key, v in (("psi_lower_bound", LB), ("phi_lower_bound", PHI)):
+            t = copy.deepcopy(d)
+            t["regions"]["near0"][key] = float(v * (1 - 1e-9))
+            assert check_certificate(t), (lam, key)
+            t["regions"]["near0"][key] = float(v * (1 + 1e-9))
+            assert not check_certificate(t), (lam, key)
+
+
+def test_region_parameters_must_agree(good):
+    t = copy.deepcopy(good["8.134"])
+    t["regions"]["middle"]["eps"] = t["regions"]["near0"]["eps"] / 2
+    assert not check_certificate(t)
+    t = copy.deepcopy(good["8.134"])
+    t["regions"]["middle"]["R"] = 3.0
+    assert not check_certificate(t)
+    # a counterexample must be a number: True is not 1.0 (psi_0.1(1) < 0, so the claim would otherwise pass)
+    assert phi_ref(1.0, 0.1) < 0
+    assert check_certificate({"lambda": 0.1, "positive": False, "counterexample": 1.0})
+    assert not check_certificate({"lambda": 0.1, "positive": False, "counterexample": True})
