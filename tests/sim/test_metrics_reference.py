@@ -142,3 +142,50 @@ def test_settle_time_threshold_is_strict():
     assert settle_time(t, [0.5, 0.5, 0.5, 0.5, 1.0], 1.0) is None
     assert settle_time(t, [], 1.0) is None
     assert settle_time(t + 7.0, [0.1] * 5, 1.0) == 7.0                 # the first sample's time, not 0
+
+
+def test_claims_table_rows():
+    m = metrics(make_result()[0])
+    base = claims_table(m).splitlines()
+    m.update(attitude_time_constant_s=0.05, position_time_constant_s=0.4, attitude_faster=True)
+    rows = claims_table(m).splitlines()
+    ev = f"{m['ev_rms_last2s']:.4g}"
+    assert rows == [
+        "| claim | measured | verdict |",
+        "|---|---|---|",
+        "| Tracking in under 3 s (|e_p| stays < 1 cm after) | 2.201 s | holds |",
+        "| Tracking in under 3 s (|e_p| stays < 5 cm after) | 0.5 s | holds |",
+        "| RMS |e_p| after 3 s / largest tilt | 0.008 m / 17.19 deg |  |",
+        f"| e_v tends to -d1: RMS |e_v + d1| over the last 2 s | 0.002 m/s | (RMS |e_v| = {ev} m/s, |d1| ~ 0.1 m/s) |",
+        "| Attitude faster than position (time to 1/e after a 0.1 rad tilt / a 0.1 m offset at hover) | attitude 0.05 s, "
+        "position 0.4 s | holds |",
+        "| Peak / RMS thrust | 42 N / 40.02 N |  |",
+        "| Peak / RMS torque | 0.02 N m / 0.02121 N m |  |",
+        "| Chattering: total variation per second | thrust 7.998 N/s, torque 0.04 N m/s |  |",
+        "| NaN or divergence | no |  |",
+    ]
+    assert base[6] == ("| Attitude faster than position (time to 1/e after a 0.1 rad tilt / a 0.1 m offset at hover) | "
+                       "attitude never, position never | not measured |")
+    m.update(attitude_faster=False, nan=True, message="diverged at t = 1 s")
+    rows = claims_table(m).splitlines()
+    assert rows[6].endswith("| does not hold |") and rows[-1] == "| NaN or divergence | yes | diverged at t = 1 s |"
+    m.update(rotor_saturation_fraction=0.25, peak_rotor_thrust=12.5)
+    assert claims_table(m).splitlines()[-2] == "| Rotors: share of periods the mixer clipped / peak rotor thrust | 0.25 / 12.5 N |  |"
+
+
+def test_runs_with_no_sample_or_one_sample():
+    r, _ = make_result()
+    lay = r.layout
+    empty = SimResult(t=np.zeros(0), x=np.zeros((0, 13)), command=np.zeros((0, lay.nc)), setpoint=np.zeros((0, 11)),
+                      d1=np.zeros((0, 3)), x_final=r.x[0], dt=DT, h=1e-4, backend="c", law="derived", wall_s=0.0,
+                      diverged=True, message="diverged at t = 0 s", layout=lay)
+    m = metrics(empty)
+    for k in ("t_track_1cm", "t_track_5cm", "ev_plus_d1_rms", "peak_thrust", "rms_thrust", "rms_torque",
+              "thrust_tv_per_s", "torque_tv_per_s", "ep_rms_after_3s", "max_tilt_deg", "attitude_settle_5pct_s"):
+        assert m[k] is None, k
+    assert m["nan"] and m["simulated_s"] == 0.0
+    one = SimResult(t=r.t[:1], x=r.x[:1], command=r.command[:1], setpoint=r.setpoint[:1], d1=r.d1[:1], x_final=r.x[1],
+                    dt=DT, h=1e-4, backend="c", law="derived", wall_s=0.0, layout=lay)
+    m = metrics(one)
+    assert m["thrust_tv_per_s"] is None and m["torque_tv_per_s"] is None
+    assert m["peak_thrust"] == pytest.approx(40.0) and m["simulated_s"] == pytest.approx(DT)

@@ -243,7 +243,12 @@ def test_bracket_falls_back_to_narrower_brackets(monkeypatch, fail_first, frac):
 
 
 def test_region_records_have_their_fields(cert3):
-    r = cert3.to_dict()["regions"]
+    d = cert3.to_dict()
+    assert list(d) == ["lambda", "c", "positive", "status", "regions", "min", "argmin", "counterexample",
+                       "phi_counterexample_upper", "phi_counterexample_upper_str", "phi_counterexample_mp", "seconds",
+                       "prec", "notes"]
+    assert d["argmin"] == cert3.argmin and d["min"] == cert3.min and d["notes"] == list(cert3.notes)
+    r = d["regions"]
     assert set(r["near0"]) == {"eps", "eps_le_exp_minus_half", "eta", "F", "psi_lower_bound", "phi_lower_bound", "proved"}
     assert set(r["tail"]) == {"R", "R_ge_2", "k_R_lower", "k_R_positive", "c_plus_half_lower", "c_ge_minus_half",
                               "c_lt_minus_half", "case", "proved"}
