@@ -9,11 +9,21 @@ swap it in).  Output layout (relative to the output folder)::
 
     README.md                      integration guide (from templates/README.md.in)
     manifest.json                  artifacts, their inputs/outputs and sizes, source sha256
-    double/ fxt.h fxt.c            C API (structs, fxt_quav_init/reset/step, scalar wrappers)
-            fxt_kernels.h fxt_kernels.c   CasADi kernels (fxt_tau, fxt_phi, fxt_h, ...)
+    double/ fxt.h fxt.c            C API (structs, fxt_quav_init/reset/step, scalar wrappers) and, static in
+                                   fxt.c, the field-wise controller kernels it calls
+            fxt_kernels.h fxt_kernels.c   CasADi kernels of the scalar functions (fxt_tau, fxt_phi, fxt_h)
     float/  (the same in single precision)
-    casadi/double/<function>.casadi   Function.save of every kernel, for Python
-    casadi/float/<function>.casadi
+    casadi/double/<function>.casadi   Function.save of the scalar functions and of the controller's
+    casadi/float/<function>.casadi    vector Functions (fxt_quav_step_kernel, ...), for Python
+
+The C library's controller kernels are field-wise (:mod:`.fields`): one argument per struct member,
+so the C API passes its structs' members without copying them.  They are static functions of
+fxt.c (:func:`fxtsym.codegen.emit.emit_static_kernels`), each called once by its wrapper, which the
+compiler inlines into it.  The ``.casadi`` files hold the vector Functions of the controller (one
+argument per struct), which the simulator calls.  Both are built from the same expressions.  A controller that has ``build_step_parts`` (the paper's and the
+practical variant) runs in C as two kernels: the constants of the parameters and dt
+(``fxt_quav_step_constants_kernel``, only when they are not cached in the state) and the rest of the
+step (``fxt_quav_step_core_kernel``); ``fxt_quav_step_kernel.casadi`` is the whole step.
 
 Generation is deterministic: no timestamps or absolute paths, sorted JSON keys, CasADi's
 code generator and serializer are deterministic for a given CasADi version (checked by the
@@ -31,7 +41,9 @@ import casadi as ca
 
 from .. import __version__
 from ..core.errors import InputError
+from ..quadrotor import conventions
 from . import capi, emit
+from .fields import field_kernel
 from .names import check_c_identifier, check_exported_symbol, check_path_component
 from .output import GENERATOR_ID, MARKER, write_tree
 from .sources import hash_files, package_root, source_files
@@ -44,11 +56,20 @@ SCALARS = ("tau", "phi", "h")
 STEP_NAME = "fxt_quav_step_kernel"
 RESET_NAME = "fxt_quav_reset_kernel"
 MIX_NAME = "fxt_quav_mix_kernel"
+#: the field-wise C kernels
+STEP_CORE_NAME = "fxt_quav_step_core_kernel"
+CONSTANTS_NAME = "fxt_quav_step_constants_kernel"
+RESET_CORE_NAME = "fxt_quav_reset_core_kernel"
+MIX_CORE_NAME = "fxt_quav_mix_core_kernel"
 STEP_IO = (("params", "state", "setpoint", "meas", "dt"), ("state_next", "command"))
+CORE_IO = (("params", "state", "setpoint", "meas", "dt", "constants"), ("state_next", "command"))
+CONSTANTS_IO = (("params", "dt"), ("constants",))
 RESET_IO = (("params",), ("state",))
 MIX_IO = (("params", "command"), ("rotor_command",))
+#: the state's fields holding the cached constants and their key
+CACHE_KEY, CACHE = "cache_key", "cache"
 
-#: modules whose import closure (within fxtsym) the outputs depend on
+#: modules whose import closure (within fxtsym) the outputs depend on (plus the scenario's controller module)
 ENTRY_MODULES = ("fxtsym.codegen.pipeline", "fxtsym.quadrotor.controller", "fxtsym.core.numeric", "fxtsym.scenarios")
 
 
@@ -71,9 +92,13 @@ class Plan:
     units: dict
     control_rate: float
     variant: str = "paper"
-    functions: dict = field(default_factory=dict)   # precision -> [casadi.Function], C names
+    functions: dict = field(default_factory=dict)   # precision -> [casadi.Function], the C kernels
     python_functions: dict = field(default_factory=dict)   # precision -> [casadi.Function], .casadi only
+    kernels: dict = field(default_factory=dict)     # precision -> {role: FieldKernel} behind the C API
+    cache: tuple | None = None  # (key, key field, value field, (lo, hi)) of the step's cached constants
     envelope: dict = field(default_factory=dict)    # input conditioning of the step: name -> (lo, hi)
+    controller_module: str = ""  # the controller's module (fxtsym.*), hashed with the sources
+    rules: list = field(default_factory=list)       # the parameter rules (fxtsym.quadrotor.rules) of the C check
 
 
 def _renamed(f: ca.Function, name: str) -> ca.Function:
@@ -114,18 +139,20 @@ def _check_functions(functions):
 def plan(scenario_path=None, *, controller=None, extra_functions=None) -> Plan:
     """Build and validate everything needed for a generation (nothing is written).
 
-    ``controller`` defaults to :mod:`fxtsym.quadrotor.controller` (tests pass stand-ins);
+    ``controller`` defaults to the scenario's controller module (:func:`fxtsym.baselines.controller_for`;
+    tests pass stand-ins);
     ``extra_functions`` ({precision: [Function]}) adds kernels, for tests.
     """
     from .. import scenarios as scenario_mod
+    from ..baselines import controller_for, param_rules
     from ..core import numeric
-    if controller is None:
-        from ..quadrotor import controller
     if scenario_path is None:
         path = Path(scenario_mod.default_path())
     else:
         path = Path(scenario_path)
     sc = scenario_mod.load(path)
+    if controller is None:
+        controller = controller_for(sc)
     check_c_identifier(sc.name, "scenario name")
     law = getattr(getattr(sc, "position", None), "law", "derived")
     check_c_identifier(law, "position law")
@@ -143,22 +170,35 @@ def plan(scenario_path=None, *, controller=None, extra_functions=None) -> Plan:
     p = Plan(scenario_name=sc.name, scenario_file=label, scenario_sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
              law=law, structs=structs, defaults=defaults, units=units,
              control_rate=float(getattr(getattr(sc, "simulation", None), "control_rate", 0.0)),
-             variant=variant, envelope=dict(getattr(controller, "ENVELOPE", {})))
+             variant=variant, envelope=dict(getattr(controller, "ENVELOPE", {})),
+             controller_module=_fxtsym_module(controller), rules=param_rules(controller, sc))
+    parts_of = getattr(controller, "build_step_parts", None)
     for prec in PRECISIONS:
-        fs = [numeric.scalar_function(n, prec) for n in SCALARS]
+        scalars = [numeric.scalar_function(n, prec) for n in SCALARS]
         step = controller.build_step(sc, prec)
         reset = controller.build_reset(sc, prec)
         _check_io(step, STEP_IO, sizes, "controller step function")
         _check_io(reset, RESET_IO, sizes, "controller reset function")
-        fs += [_renamed(step, STEP_NAME), _renamed(reset, RESET_NAME)]
+        vector = [_renamed(step, STEP_NAME), _renamed(reset, RESET_NAME)]
+        kernels = {}
+        if parts_of is not None:
+            constants, core, key, valid_range = parts_of(sc, prec)
+            p.cache = _check_cache(constants, core, key, valid_range, structs, sizes)
+            kernels["constants"] = field_kernel(constants, CONSTANTS_NAME, ("params", None), (None,), structs)
+            kernels["step"] = field_kernel(core, STEP_CORE_NAME, ("params", "state", "setpoint", "meas", None, None),
+                                           ("state", "command"), structs)
+        else:
+            kernels["step"] = field_kernel(step, STEP_CORE_NAME, ("params", "state", "setpoint", "meas", None),
+                                           ("state", "command"), structs)
+        kernels["reset"] = field_kernel(reset, RESET_CORE_NAME, ("params",), ("state",), structs)
         mix = controller.build_mix(sc, prec) if "rotor_command" in structs else None
         if mix is not None:
             _check_io(mix, MIX_IO, sizes, "mixer function")
-            fs.append(_renamed(mix, MIX_NAME))
-        fs += list((extra_functions or {}).get(prec, ()))
-        _check_functions(fs)
-        p.functions[prec] = fs
-        # the other position law, for comparisons on the Python side only (not in the C library)
+            vector.append(_renamed(mix, MIX_NAME))
+            kernels["mix"] = field_kernel(mix, MIX_CORE_NAME, ("params", "command"), ("rotor_command",), structs)
+        extra = list((extra_functions or {}).get(prec, ()))
+        fs = scalars + extra
+        # the other position law, for comparisons on the Python side only
         if prec == "double" and variant == "paper":
             other = "paper44" if law == "derived" else "derived"
             try:
@@ -167,10 +207,53 @@ def plan(scenario_path=None, *, controller=None, extra_functions=None) -> Plan:
                 alt = None
             if alt is not None:
                 _check_io(alt, STEP_IO, sizes, "controller step function")
-                alt = _renamed(alt, f"fxt_quav_step_{other}_kernel")
-                _check_functions([alt])
-                p.python_functions[prec] = [alt]
+                vector.append(_renamed(alt, f"fxt_quav_step_{other}_kernel"))
+        _check_functions(fs + vector + [k.function for k in kernels.values()])
+        p.functions[prec] = fs
+        p.python_functions[prec] = scalars + extra + vector
+        p.kernels[prec] = kernels
     return p
+
+
+def _check_cache(constants: ca.Function, core: ca.Function, key, valid_range, structs, sizes) -> tuple:
+    """Check the step's parts against the layout; return (key, key field, value field, valid range).
+
+    The state must hold ``cache_key`` (one value per key entry) and ``cache`` (the constants); every
+    key entry is "dt" or a scalar parameter, and the constants may depend on nothing else (else a
+    cached value could be stale)."""
+    st, pa = dict(structs["state"].fields), dict(structs["params"].fields)
+    n_const = constants.size1_out(0)
+    if st.get(CACHE_KEY) != len(key) or st.get(CACHE) != n_const:
+        raise InputError(f"the state has {CACHE_KEY}={st.get(CACHE_KEY)} and {CACHE}={st.get(CACHE)} values; rule: "
+                         f"{len(key)} (the key {list(key)}) and {n_const} (the constants)")
+    for k in key:
+        if k != "dt" and pa.get(k) != 1:
+            raise InputError(f"constants key entry {k!r}; rule: 'dt' or a scalar parameter field")
+    _check_io(constants, CONSTANTS_IO, dict(sizes, constants=n_const), "controller constants function")
+    _check_io(core, CORE_IO, dict(sizes, constants=n_const), "controller core step function")
+    p, dt = ca.SX.sym("p", sizes["params"]), ca.SX.sym("dt")
+    out = constants(p, dt)
+    offsets, k0 = {}, 0
+    for name, n in structs["params"].fields:
+        offsets[name] = k0
+        k0 += n
+    allowed = {offsets[k] for k in key if k != "dt"}
+    for i in range(sizes["params"]):
+        if i not in allowed and ca.depends_on(out, p[i]):
+            name = next(n for n, o in offsets.items() if o <= i < o + pa[n])
+            raise InputError(f"the step's constants depend on the parameter {name!r}; rule: only on the key {list(key)}")
+    if "dt" not in key and ca.depends_on(out, dt):
+        raise InputError(f"the step's constants depend on dt; rule: only on the key {list(key)}")
+    lo, hi = (float(v) for v in valid_range)
+    if not lo <= hi:
+        raise InputError(f"the cached constants' range {valid_range!r}; rule: (lo, hi) with lo <= hi")
+    return tuple(key), CACHE_KEY, CACHE, (lo, hi)
+
+
+def _fxtsym_module(controller) -> str:
+    """The module name of a controller module inside fxtsym ("" for a stand-in from elsewhere, e.g. a test)."""
+    name = getattr(controller, "__name__", "")
+    return name if isinstance(name, str) and name.startswith("fxtsym.") else ""
 
 
 def _io(f: ca.Function):
@@ -193,7 +276,8 @@ def _text(s: str) -> bytes:
 
 def render(p: Plan) -> dict:
     """All output files of plan ``p``: {relative path: bytes}."""
-    src_sha, src_rows = hash_files(source_files(ENTRY_MODULES, extra=capi.template_files()))
+    entries = ENTRY_MODULES + tuple(m for m in (p.controller_module,) if m and m not in ENTRY_MODULES)
+    src_sha, src_rows = hash_files(source_files(entries, extra=capi.template_files()))
     files: dict = {}
     artifacts = []
 
@@ -209,17 +293,20 @@ def render(p: Plan) -> dict:
         add(f"{prec}/{KERNEL_BASENAME}.c", _text(ksrc), kind="c-source", precision=prec, functions=funcs)
         add(f"{prec}/{KERNEL_BASENAME}.h", _text(khdr), kind="c-header", precision=prec, functions=funcs)
         has_mix = "rotor_command" in p.structs
+        kernels = p.kernels[prec]
+        static = emit.emit_static_kernels([k.function for k in kernels.values()], prec)
         h, c = capi.render_api(p.structs, p.defaults, precision=prec, scenario=p.scenario_name, law=p.law,
-                               source_sha256=src_sha, step=STEP_NAME, reset=RESET_NAME, units=p.units,
-                               control_rate=p.control_rate, variant=p.variant, mix=MIX_NAME if has_mix else None)
+                               source_sha256=src_sha, kernels=kernels, kernels_c=static, cache=p.cache,
+                               units=p.units, control_rate=p.control_rate, variant=p.variant, rules=p.rules)
         api = {"structs": {s.tag: {"size": s.size, "fields": [{"name": n, "size": k} for n, k in s.fields]}
                            for s in p.structs.values()},
                "functions": ["fxt_quav_params_default", "fxt_quav_init", "fxt_quav_reset", "fxt_quav_step",
-                             "fxt_quav_safe_command"] + (["fxt_quav_mix", "fxt_quav_mix_safe"] if has_mix else [])
+                             "fxt_quav_safe_command", "fxt_quav_params_check"] + (["fxt_quav_mix", "fxt_quav_mix_safe"] if has_mix else [])
                + ["fxt_tau_eval", "fxt_phi_eval", "fxt_h_eval"]}
+        static_io = [{"name": k.name, **_io(k.function)} for k in kernels.values()]
         add(f"{prec}/fxt.h", _text(h), kind="c-header", precision=prec, api=api)
-        add(f"{prec}/fxt.c", _text(c), kind="c-source", precision=prec, api=api)
-        for f in fs + p.python_functions.get(prec, []):
+        add(f"{prec}/fxt.c", _text(c), kind="c-source", precision=prec, api=api, static_kernels=static_io)
+        for f in p.python_functions.get(prec, []):
             check_path_component(f.name() + ".casadi", "casadi file name")
             add(f"casadi/{prec}/{f.name()}.casadi", _saved(f), kind="casadi-function", precision=prec,
                 function=f.name(), **_io(f))
@@ -228,7 +315,9 @@ def render(p: Plan) -> dict:
         "README.md.in", scenario=p.scenario_name, law=p.law, scenario_file=p.scenario_file,
         source_sha256=src_sha, casadi_version=ca.__version__, version=__version__,
         structs_md=_structs_markdown(p), defaults_md=_defaults_markdown(p), envelope_md=_envelope_markdown(p),
-        control_rate=emit.double_literal(p.control_rate), growth_md=GROWTH_MD[p.variant], variant_md=_variant_markdown(p))
+        control_rate=emit.double_literal(p.control_rate), growth_md=GROWTH_MD[p.variant], variant_md=_variant_markdown(p),
+        time_md=capi.time_and_cache_docs(p.structs, p.cache)[1],
+        rules_md=_rules_markdown(p), conventions_md=conventions.markdown(p.variant))
     add("README.md", _text(readme), kind="documentation")
 
     manifest = {
@@ -241,6 +330,8 @@ def render(p: Plan) -> dict:
         "sources": src_rows,
         "layout": {k: [{"name": n, "size": m} for n, m in s.fields] for k, s in p.structs.items()},
         "default_params": {k: list(map(float, v)) for k, v in p.defaults.items()},
+        "control_rate_hz": p.control_rate,
+        "param_rules": _rules_manifest(p),
         "codegen_options": {prec: emit.CODEGEN_OPTIONS(prec) for prec in PRECISIONS},
         "artifacts": sorted(artifacts, key=lambda a: a["path"]),
     }
@@ -255,6 +346,8 @@ GROWTH_MD = {
               "steps you feed it."),
     "practical": ("This is the practical variant: its demand is bounded for any error, and its thrust and\n"
                   "torque are the wrench the rotors can give (section \"Variant\" below)."),
+    "geometric": ("This is the geometric baseline, not the paper's law: its thrust and torque grow linearly with\n"
+                  "the errors, so **saturate them to your actuators' limits** (section \"Variant\" below)."),
 }
 
 
@@ -263,14 +356,28 @@ def _variant_markdown(p: Plan) -> str:
     if p.variant == "practical":
         parts.append(
             "\n\n## Variant: practical (flight-ready, not the paper's law)\n\n"
-            "`fxt_quav_step` runs the paper's laws with the named deviations P1-P8 of "
+            "`fxt_quav_step` runs the paper's laws with the named deviations P1-P9 of "
             "`fxtsym.quadrotor.practical`: a boundary layer on sign(s) in (20) (P1), a smooth saturation of the "
             "position error in (14)/(20) (P2), h(s) capped (P3), the commanded acceleration limited to the rotors' "
             "collective range and a tilt limit (P4), u = u0 instead of (39) (P5), the thrust projected on the body "
-            "axis (P6), a smooth saturation of k_eps eps in (50) with its exact derivative in (51) (P7), and the "
-            "wrench limited to what the rotors can give, by the mixer's priority (P8).  Each is the identity where "
-            "its limit is not active; the parameters `position_boundary` ... `thrust_norm` set them.  The command's "
+            "axis (P6), a smooth saturation of k_eps eps in (50) with its exact derivative in (51) (P7), the "
+            "wrench limited to what the rotors can give, by the mixer's priority (P8), and a smooth saturation of "
+            "s_omega in tau0 of (52) (P9).  Each is the identity where "
+            "its limit is not active; the parameters `position_boundary` ... `attitude_s_margin` set them.  The command's "
             "`demand` is the wrench asked for before P8.")
+    if p.variant == "geometric":
+        parts.append(
+            "\n\n## Variant: geometric (Lee, Leok, McClamroch's SE(3) tracking controller, not the paper's law)\n\n"
+            "`fxt_quav_step` runs the geometric tracking controller of the paper's reference [25] "
+            "(`fxtsym.baselines.geometric`), in fxtsym's frame (z up, thrust along +z_b): the force "
+            "A = -k_x e_p - k_v e_v + m g e3 + m a_d with k_x = `k_x_per_mass` * `mass` and k_v = `k_v_per_mass` * `mass`, "
+            "thrust f = A . R e3, the desired attitude R_c from A/|A| and `psi_d`, and the moment "
+            "M = -k_R e_R - k_Omega e_Omega + Omega x J Omega - J (hat(Omega) R' R_c Omega_c - R' R_c Omega_c').  "
+            "Omega_c (`omega_d`) and Omega_c' (`omega_d_dot`) are computed along the nominal model from the measured "
+            "state, with the reference's jerk and snap estimated in the state (filtered backward differences of "
+            "`a_d`, cut-off `reference_derivative_cutoff`); `desired_rates_model` = 0 sets both to 0.  The "
+            "paper's position law (`FXT_LAW`) does not apply.  It has no disturbance estimate: a constant "
+            "force disturbance d leaves a steady position error of about d/k_x.")
     if "rotor_command" in p.structs:
         parts.append(
             "\n\n## Mixer\n\n"
@@ -283,6 +390,37 @@ def _variant_markdown(p: Plan) -> str:
             "saturates the wrench of the rotor thrusts equals the command.  A NaN/Inf thrust, torque or parameter "
             "gives the safe rotor command (hover thrust on every rotor) and `FXT_ERR_NONFINITE`.")
     return "".join(parts)
+
+
+def _rules_manifest(p: Plan) -> list:
+    """The parameter rules of the C check, in order: what fxt_quav_params_check's *rule and *member mean."""
+    from ..quadrotor.rules import offsets
+    offs = offsets(p.structs["params"].fields)
+    return [{"rule": k, "id": r.id, "member": r.member, "entry": r.entry, "index": offs[r.member] + r.entry,
+             "text": r.text, "source": r.source} for k, r in enumerate(p.rules)]
+
+
+def _rules_markdown(p: Plan) -> str:
+    from ..quadrotor.rules import INERTIA_TRIANGLE_TOLERANCE, offsets
+    offs = offsets(p.structs["params"].fields)
+    sizes = dict(p.structs["params"].fields)
+    rows = ["| rule | member (index) | rule | from |", "|---|---|---|---|"]
+    for k, r in enumerate(p.rules):
+        mem = r.member if sizes[r.member] == 1 else f"{r.member}[{r.entry}]"
+        rows.append(f"| {k} | `{mem}` ({offs[r.member] + r.entry}) | {r.text.replace('|', chr(92) + '|')} | "
+                    f"{r.source} |")
+    tol = 100 * INERTIA_TRIANGLE_TOLERANCE
+    mix = " and `fxt_quav_mix`" if "rotor_command" in p.structs else ""
+    return ("`fxt_quav_params_check(&params, &member, &rule)` checks the rules below in this order and reports the "
+            "first one broken (its number `rule`, and `member`, the index of the member it names in the packed "
+            "parameter vector).  `fxt_quav_reset`, `fxt_quav_step` (every call, so that parameters edited at run "
+            f"time are checked too){mix} run the same check and return `FXT_ERR_PARAMS` with the "
+            "safe command.  `fxtsym generate` and the scenario loader refuse a scenario breaking any of them: the "
+            "rules are one definition (`fxtsym.quadrotor.rules`) rendered here and applied there.  The loader "
+            f"also warns when the principal moments break the triangle inequality by less than {tol:g}% (measured "
+            "values rounded, e.g. RotorPy's Crazyflie); the C accepts that silently.  Not checked: the "
+            "conditions that depend on the disturbance bounds ((23) k_s > delta_s/mu_s, (8) on (53)); "
+            "`fxtsym verify` reports them.\n\n" + "\n".join(rows))
 
 
 def _structs_markdown(p: Plan) -> str:
@@ -312,11 +450,13 @@ def _defaults_markdown(p: Plan) -> str:
     return "\n".join(rows)
 
 
-def generate(out=None, scenario_path=None, *, controller=None, extra_functions=None) -> dict:
-    """Generate everything into ``out`` (default :func:`default_out_dir`); return the manifest."""
+def generate(out=None, scenario_path=None, *, controller=None, extra_functions=None, force: bool = False) -> dict:
+    """Generate everything into ``out`` (default :func:`default_out_dir`); return the manifest.
+
+    ``force`` replaces a non-empty folder that holds no previous generation (its content is lost)."""
     out = default_out_dir() if out is None else Path(out)
     from .output import check_target
-    check_target(out)                       # fail fast, before the (slow) build
+    check_target(out, force)                # fail fast, before the (slow) build
     files = render(plan(scenario_path, controller=controller, extra_functions=extra_functions))
-    write_tree(out, files)
+    write_tree(out, files, force)
     return json.loads(files[MARKER])

@@ -7,32 +7,60 @@ fall back to a default).  The shipped default is ``fxtsym/scenarios/paper_sectio
 
 Time signals (trajectory, disturbances) are expressions in ``t`` written with + - * / ** ( ),
 numbers, ``pi``, ``e`` and the functions sin cos tan exp log sqrt tanh sinh cosh atan abs.
-They are parsed by SymPy, so exact derivatives (v_d, a_d, d1') are available.
+They are parsed into exact SymPy expressions without eval, within bounds of size, depth and
+magnitude, and checked with the derivatives the pipeline takes (v_d and a_d, d1', psi_d'):
+:mod:`.expressions`.
+
+Every value the loader accepts is one that generate, verify and simulate can use, so that no
+error comes later: the file is a regular file of at most :data:`MAX_FILE_BYTES`; every number is
+finite and within the limits of :data:`PARAM_RANGE` (positive parameters, well inside single
+precision, so the float C holds them and their products), :data:`MAX_STATE` (initial state);
+the simulation's derived integers are checked by :func:`fxtsym.scenarios.limits.timing`.
+
+The parameters the scenario gives its controller must satisfy the parameter rules of
+:mod:`fxtsym.quadrotor.rules` (mass, inertia, the paper's gain conditions that do not depend on the
+disturbance, the practical variant's limits, the rotors): the same rule objects the generated C's
+``fxt_quav_params_check`` is rendered from, so a scenario the loader accepts is one whose C runs.
+A broken rule is a :class:`ScenarioError` under the scenario key of the member it names
+(:data:`RULE_KEYS`); an inertia that breaks the triangle inequality by less than the rules'
+tolerance (2%, rounding of measured values) is accepted with a :class:`ScenarioWarning`.
+``load(path, check_gains=False)`` (used by ``fxtsym verify``, which reports them itself) skips the
+rules on the gains.
 """
 from __future__ import annotations
 
 import math
-import re
+import os
+import stat
 import tomllib
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import sympy as sp
 
-from ..core.errors import ScenarioError
-from ..quadrotor.controller import VARIANTS
-from ..quadrotor.rotors import LAYOUT_ANGLES_DEG, rotor_positions, rows_orthogonality
-from .model import (AttitudeGains, Controller, Differentiator, Disturbances, Initial, Noise, PositionGains, Practical,
-                    Rotors, Scenario, Simulation, T, Trajectory, Vehicle, Wind)
+import warnings
+
+from ..baselines import VARIANTS, controller_for, param_rules
+from ..core.errors import InputError, ScenarioError, ScenarioWarning
+from ..quadrotor import rules as R
+from ..quadrotor.controller import rotor_param_values
+from ..quadrotor.rotors import LAYOUT_ANGLES_DEG
+from . import expressions as X
+from .limits import timing
+from .model import (AttitudeGains, Controller, Differentiator, Disturbances, Geometric, Initial, Noise, PositionGains,
+                    Practical, Rotors, Scenario, Simulation, Trajectory, Vehicle, Wind)
 
 __all__ = ["load", "from_dict", "default_path", "shipped"]
 
-_FUNCS = {"sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "exp": sp.exp, "log": sp.log, "sqrt": sp.sqrt,
-          "tanh": sp.tanh, "sinh": sp.sinh, "cosh": sp.cosh, "atan": sp.atan, "abs": sp.Abs}
-_CONSTS = {"pi": sp.pi, "e": sp.E, "t": T}
-_EXPR_CHARS = re.compile(r"^[0-9A-Za-z_+\-*/(). ]*$")
-_IDENT = re.compile(r"[A-Za-z_][A-Za-z_0-9]*")
+#: the largest scenario file read
+MAX_FILE_BYTES = 1 << 20
+#: every positive parameter (masses, gains, rates, bounds) and each inertia eigenvalue
+PARAM_RANGE = (1e-9, 1e9)
+#: |initial p, v, omega| entries
+MAX_STATE = 1e6
+#: derivatives of each signal the pipeline takes (labels: the signal and its derivatives)
+SIGNAL_DERIVATIVES = {"trajectory.p_d": ("p_d", "v_d", "a_d"), "trajectory.psi_d": ("psi_d", "psi_d'"),
+                      "disturbances.d1": ("d1", "d1'")}
 
 
 def shipped(name: str) -> Path:
@@ -50,6 +78,13 @@ def default_path() -> Path:
 class _Reader:
     def __init__(self, file, data):
         self.file, self.data = file, data
+        self.signals = []            # (key, expression, labels) checked numerically by check_signals
+
+    def in_range(self, full, v, lo, hi):
+        if not (lo <= abs(v) <= hi):
+            raise self.err(full, f"must be in [{lo:g}, {hi:g}] in magnitude (generate's float C and the simulator "
+                                 f"need values well inside single precision), got {v!r}")
+        return v
 
     def err(self, key, rule):
         return ScenarioError(self.file, key, rule)
@@ -71,18 +106,23 @@ class _Reader:
                 raise self.err(f"{name}.{k}", "missing key")
         return sec
 
-    def number(self, sec, name, key, *, positive=True, finite=True, nonneg=False):
+    def number(self, sec, name, key, *, positive=True, finite=True, nonneg=False, bounded=True):
         v = sec[key]
         full = f"{name}.{key}"
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise self.err(full, f"must be a number, got {v!r}")
-        v = float(v)
+        try:
+            v = float(v)
+        except OverflowError:
+            raise self.err(full, f"must be finite, got an integer of {len(str(sec[key]))} digits") from None
         if finite and not math.isfinite(v):
             raise self.err(full, f"must be finite, got {v!r}")
         if positive and not nonneg and not v > 0:
             raise self.err(full, f"must be > 0, got {v!r}")
         if nonneg and not v >= 0:
             raise self.err(full, f"must be >= 0, got {v!r}")
+        if bounded and v != 0:
+            self.in_range(full, v, *PARAM_RANGE)
         return v
 
     def vector(self, sec, name, key, n, *, positive=False):
@@ -92,10 +132,14 @@ class _Reader:
             raise self.err(full, f"must be a list of {n} numbers, got {v!r}")
         out = []
         for i, x in enumerate(v):
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(float(x)):
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(_float(x)):
                 raise self.err(f"{full}[{i}]", f"must be a finite number, got {x!r}")
             if positive and not float(x) > 0:
                 raise self.err(f"{full}[{i}]", f"must be > 0, got {x!r}")
+            if positive:
+                self.in_range(f"{full}[{i}]", float(x), *PARAM_RANGE)
+            elif abs(float(x)) > MAX_STATE:
+                raise self.err(f"{full}[{i}]", f"must be at most {MAX_STATE:g} in magnitude, got {x!r}")
             out.append(float(x))
         return tuple(out)
 
@@ -106,26 +150,28 @@ class _Reader:
         return v
 
     def expr(self, value, full):
-        if not isinstance(value, str):
-            raise self.err(full, f"must be an expression string in t, got {value!r}")
-        if not _EXPR_CHARS.match(value) or "__" in value:
-            raise self.err(full, f"expression {value!r} has characters outside [0-9A-Za-z_+-*/(). ]")
-        for ident in _IDENT.findall(value):
-            if ident not in _FUNCS and ident not in _CONSTS and not re.fullmatch(r"[eE]\d*", ident):
-                raise self.err(full, f"unknown name {ident!r} in {value!r} (allowed: t, pi, e, "
-                                     f"{', '.join(sorted(_FUNCS))})")
         try:
-            ex = sp.sympify(value, locals={**_FUNCS, **_CONSTS}, rational=True)
-        except (sp.SympifyError, SyntaxError, TypeError, ValueError) as exc:
-            raise self.err(full, f"cannot parse expression {value!r}: {exc.__class__.__name__}") from None
-        if not isinstance(ex, sp.Expr) or ex.free_symbols - {T}:
-            raise self.err(full, f"expression {value!r} must depend on t only")
-        f = sp.lambdify(T, ex, "numpy")
-        with np.errstate(all="ignore"):
-            vals = np.broadcast_to(np.asarray(f(np.linspace(0, 100, 1001)), dtype=complex), (1001,))
-        if not np.all(np.isfinite(vals)) or np.any(np.abs(vals.imag) > 0):
-            raise self.err(full, f"expression {value!r} is not real and finite for t in [0, 100] s")
+            ex = X.parse(value)
+        except X.ExpressionError as exc:
+            raise self.err(full, str(exc)) from None
+        base = full.split("[")[0]
+        labels = SIGNAL_DERIVATIVES.get(base, (base.split(".")[-1],))
+        idx = full[len(base):]
+        labels = tuple(f"{lab}{idx}" for lab in labels)
+        try:
+            X.derivatives(ex, len(labels) - 1)
+        except X.ExpressionError as exc:
+            raise self.err(full, f"{value!r}: {exc}") from None
+        self.signals.append((full, ex, labels, value))
         return ex
+
+    def check_signals(self, horizon):
+        """The numeric check of every signal and its derivatives over [0, horizon] (after parsing)."""
+        for full, ex, labels, text in self.signals:
+            try:
+                X.check_signal(ex, len(labels) - 1, horizon, labels)
+            except X.ExpressionError as exc:
+                raise self.err(full, f"expression {text!r}: {exc}") from None
 
     def exprs(self, sec, name, key, n):
         v = sec[key]
@@ -133,6 +179,13 @@ class _Reader:
         if not isinstance(v, list) or len(v) != n:
             raise self.err(full, f"must be a list of {n} expression strings, got {v!r}")
         return tuple(self.expr(x, f"{full}[{i}]") for i, x in enumerate(v))
+
+
+def _float(x) -> float:
+    try:
+        return float(x)
+    except OverflowError:
+        return math.inf
 
 
 def _inertia(r: _Reader, sec):
@@ -143,43 +196,80 @@ def _inertia(r: _Reader, sec):
         for i, row in enumerate(v):
             if len(row) != 3 or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in row):
                 raise r.err(f"{key}[{i}]", f"each row must be 3 numbers, got {row!r}")
+            if any(not math.isfinite(_float(x)) or abs(_float(x)) > PARAM_RANGE[1] for x in row):
+                raise r.err(f"{key}[{i}]", f"entries must be finite and at most {PARAM_RANGE[1]:g} in magnitude, "
+                                           f"got {row!r}")
             rows.append(tuple(float(x) for x in row))
         M = np.array(rows)
     else:
         diag = r.vector(sec, "vehicle", "inertia", 3, positive=True)
         M = np.diag(diag)
-    if not np.all(np.isfinite(M)) or not np.allclose(M, M.T, rtol=0, atol=1e-12 * np.abs(M).max()):
-        raise r.err(key, "must be a symmetric matrix (3 diagonal entries or 3 rows of 3)")
-    ev = np.linalg.eigvalsh(M)
-    if not ev.min() > 0:
-        raise r.err(key, f"must be positive definite, eigenvalues {ev.tolist()}")
-    if not (ev[0] + ev[1] >= ev[2] * (1 - 1e-12)):
-        raise r.err(key, f"principal moments {ev.tolist()} break the triangle inequality of a rigid body")
+    # symmetry, positive definiteness and the triangle inequality: the parameter rules (_check_rules)
     return tuple(tuple(float(x) for x in row) for row in M)
 
 
-def load(path=None) -> Scenario:
-    """Read and validate a scenario file; ``None`` loads the shipped paper scenario."""
-    file = Path(path) if path is not None else default_path()
+def _inertia_range(r: _Reader, M):
+    """The principal moments in PARAM_RANGE (after the rules: M is symmetric positive definite)."""
+    ev = np.linalg.eigvalsh(np.array(M))
+    lo, hi = PARAM_RANGE
+    if not (ev.min() >= lo and ev.max() <= hi):
+        raise r.err("vehicle.inertia", f"principal moments {ev.tolist()} must lie in [{lo:g}, {hi:g}] kg m^2 (M^-1 "
+                                       f"enters the simulator and the float C)")
+
+
+def _read(file: Path) -> bytes:
+    """The bytes of a regular file of at most MAX_FILE_BYTES (a FIFO or a device is never waited on)."""
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
-        raw = file.read_bytes()
+        fd = os.open(file, flags)
     except OSError as exc:
         raise ScenarioError(file, "-", f"cannot read the file: {exc.strerror or exc}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, a device or a socket)"
+            raise ScenarioError(file, "-", f"is {kind}; rule: a scenario is a regular TOML file")
+        if st.st_size > MAX_FILE_BYTES:
+            raise ScenarioError(file, "-", f"is {st.st_size:,} bytes; rule: at most {MAX_FILE_BYTES:,}")
+        chunks, total = [], 0
+        while True:
+            b = os.read(fd, 1 << 16)
+            if not b:
+                break
+            chunks.append(b)
+            total += len(b)
+            if total > MAX_FILE_BYTES:
+                raise ScenarioError(file, "-", f"is larger than {MAX_FILE_BYTES:,} bytes; rule: at most that")
+        return b"".join(chunks)
+    except OSError as exc:
+        raise ScenarioError(file, "-", f"cannot read the file: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+
+
+def load(path=None, *, check_gains: bool = True) -> Scenario:
+    """Read and validate a scenario file; ``None`` loads the shipped paper scenario.
+
+    ``check_gains=False`` skips the parameter rules on the gains (the paper's conditions), for ``fxtsym verify``."""
+    file = Path(path) if path is not None else default_path()
+    raw = _read(file)
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
         raise ScenarioError(file, "-", "is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(file, "-", f"is not valid TOML: {exc}") from None
-    return from_dict(data, file)
+    except (RecursionError, MemoryError):
+        raise ScenarioError(file, "-", "nests arrays or tables too deeply; rule: a flat scenario file") from None
+    return from_dict(data, file, check_gains=check_gains)
 
 
 _SECTIONS = ("vehicle", "position", "attitude", "differentiator", "trajectory", "disturbances", "initial",
-             "simulation", "controller", "practical")
-_OPTIONAL_SECTIONS = ("controller", "practical")
+             "simulation", "controller", "practical", "geometric")
+_OPTIONAL_SECTIONS = ("controller", "practical", "geometric")
 
 
-def from_dict(data: dict, file="<dict>") -> Scenario:
+def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenario:
     r = _Reader(file, data)
     extra = sorted(set(data) - set(_SECTIONS) - {"name"})
     if extra:
@@ -191,7 +281,8 @@ def from_dict(data: dict, file="<dict>") -> Scenario:
     s = r.section("vehicle", ("mass", "inertia", "gravity"), optional=("rotors",))
     vehicle = Vehicle(r.number(s, "vehicle", "mass"), _inertia(r, s), r.number(s, "vehicle", "gravity"))
     if "rotors" in s:
-        vehicle = Vehicle(vehicle.mass, vehicle.inertia, vehicle.gravity, _rotors(r, s, vehicle))
+        vehicle = Vehicle(vehicle.mass, vehicle.inertia, vehicle.gravity, _rotors(r, s))
+    _check_vehicle(r, vehicle)
 
     s = r.section("position", ("lambda_x1", "lambda_s", "k_s1", "K_s", "beta_m", "beta_M", "lambda_beta", "law"))
     pos = PositionGains(
@@ -199,8 +290,6 @@ def from_dict(data: dict, file="<dict>") -> Scenario:
         r.vector(s, "position", "K_s", 3, positive=True), r.number(s, "position", "beta_m"),
         r.number(s, "position", "beta_M"), r.number(s, "position", "lambda_beta"),
         r.choice(s, "position", "law", ("derived", "paper44")))
-    if not pos.beta_M > pos.beta_m:
-        raise r.err("position.beta_M", f"(16) requires beta_M > beta_m, got beta_M={pos.beta_M} <= beta_m={pos.beta_m}")
 
     s = r.section("attitude", ("lambda_omega", "k_eps", "gamma", "K0", "omega_d_dot_cutoff"))
     att = AttitudeGains(
@@ -231,32 +320,94 @@ def from_dict(data: dict, file="<dict>") -> Scenario:
                    r.vector(s, "initial", "omega", 3))
 
     s = r.section("simulation", ("duration", "control_rate", "integration_step"), optional=("noise", "wind"))
-    sim = Simulation(r.number(s, "simulation", "duration"), r.number(s, "simulation", "control_rate"),
-                     r.number(s, "simulation", "integration_step"), _noise(r, s), _wind(r, s))
-    period = 1 / sim.control_rate
-    if sim.integration_step > period * (1 + 1e-9):
-        raise r.err("simulation.integration_step",
-                    f"must not exceed the control period 1/control_rate = {period:g} s, got {sim.integration_step:g}")
-    ratio = period / sim.integration_step
-    if abs(ratio - round(ratio)) > 1e-6 * ratio:
-        raise r.err("simulation.integration_step",
-                    f"must divide the control period {period:g} s into a whole number of steps (ratio {ratio:.9g})")
+    sim = Simulation(r.number(s, "simulation", "duration", bounded=False),
+                     r.number(s, "simulation", "control_rate", bounded=False),
+                     r.number(s, "simulation", "integration_step", bounded=False), _noise(r, s), _wind(r, s))
+    _simulation_limits(r, sim)
+    r.check_signals(max(100.0, sim.duration))
     controller = Controller()
     if "controller" in data:
         c = r.section("controller", ("variant",))
         controller = Controller(r.choice(c, "controller", "variant", VARIANTS))
-    practical = _practical(r, data, vehicle) if "practical" in data else None
+    practical = _practical(r, data) if "practical" in data else None
     if controller.variant == "practical":
         if vehicle.rotors is None:
             raise r.err("controller.variant", "'practical' needs a [vehicle.rotors] section: its thrust and torque "
                                               "limits come from the rotors")
         if practical is None:
             raise r.err("practical", "missing section (controller.variant = 'practical' reads its limits there)")
-    return Scenario(name, str(file), vehicle, pos, att, diff, traj, dist, init, sim, controller, practical)
+    scn = Scenario(name, str(file), vehicle, pos, att, diff, traj, dist, init, sim, controller, practical,
+                   _geometric(r, data, controller))
+    _check_controller(r, scn, check_gains)
+    return scn
 
 
-def _rotors(r: _Reader, vehicle_sec, vehicle: Vehicle) -> Rotors:
-    """``[vehicle.rotors]``, refusing an airframe that cannot hover or is unphysical."""
+#: the scenario key of each parameter member (what a broken rule is reported under)
+RULE_KEYS = {
+    "mass": "vehicle.mass", "gravity": "vehicle.gravity", "inertia": "vehicle.inertia",
+    "lambda_x1": "position.lambda_x1", "lambda_s": "position.lambda_s", "k_s1": "position.k_s1",
+    "K_s": "position.K_s", "beta_m": "position.beta_m", "beta_M": "position.beta_M",
+    "lambda_beta": "position.lambda_beta", "lambda_omega": "attitude.lambda_omega", "k_eps": "attitude.k_eps",
+    "gamma": "attitude.gamma", "K0": "attitude.K0", "omega_d_dot_cutoff": "attitude.omega_d_dot_cutoff",
+    "diff_L": "differentiator.L", "diff_lambda0": "differentiator.lambda0", "diff_lambda1": "differentiator.lambda1",
+    "max_tilt": "practical.max_tilt_deg",
+    "rotor_x": "vehicle.rotors.arm", "rotor_y": "vehicle.rotors.arm", "rotor_yaw": "vehicle.rotors.spin",
+    "rotor_thrust_min": "vehicle.rotors.thrust_min", "rotor_thrust_max": "vehicle.rotors.thrust_max",
+    "rotor_k_f": "vehicle.rotors.k_f",
+}
+
+
+def _rule_key(member: str, variant: str) -> str:
+    if member in RULE_KEYS:
+        return RULE_KEYS[member]
+    return f"{'geometric' if variant == 'geometric' else 'practical'}.{member}"
+
+
+def _shown(member, vals):
+    v = vals[member]
+    if member == "inertia":
+        ev = np.linalg.eigvalsh(np.array(v).reshape(3, 3))
+        return f"inertia rows {np.array(v).reshape(3, 3).tolist()} (principal moments {ev.tolist()})"
+    return f"{member} = {v[0]!r}" if len(v) == 1 else f"{member} = {v!r}"
+
+
+def _apply_rules(r: _Reader, rules, vals, variant: str):
+    """Raise the ScenarioError of the first broken rule; warn about the loader-only WARNINGS."""
+    bad = R.first_broken(rules, vals)
+    if bad is not None:
+        raise r.err(_rule_key(bad.member, variant), f"{bad.text} [{bad.source}]; got {_shown(bad.member, vals)}")
+    if "inertia" in vals:
+        warn = R.first_broken(R.WARNINGS, vals)
+        if warn is not None:
+            ev = np.linalg.eigvalsh(np.array(vals["inertia"]).reshape(3, 3))
+            excess = 100 * (ev[2] / (ev[0] + ev[1]) - 1)
+            warnings.warn(ScenarioWarning(r.file, "vehicle.inertia", (
+                f"the principal moments {ev.tolist()} break the triangle inequality of a rigid body by {excess:.3g}%; "
+                f"accepted as rounding of measured values (tolerance {100 * R.INERTIA_TRIANGLE_TOLERANCE:g}%)")),
+                stacklevel=4)
+
+
+def _check_vehicle(r: _Reader, vehicle: Vehicle):
+    """The vehicle's parameter rules (inertia, rotors) as soon as it is read, then the inertia's range."""
+    fields = [("mass", 1), ("gravity", 1), ("inertia", 9)]
+    vals = {"mass": [vehicle.mass], "gravity": [vehicle.gravity], "inertia": [x for row in vehicle.inertia for x in row]}
+    if vehicle.rotors is not None:
+        rv = rotor_param_values(vehicle)
+        vals.update(rv)
+        fields += [(k, len(v)) for k, v in rv.items()]
+    _apply_rules(r, R.for_layout(fields), vals, "paper")
+    _inertia_range(r, vehicle.inertia)
+
+
+def _check_controller(r: _Reader, scn: Scenario, check_gains: bool):
+    """Every parameter rule of the scenario's controller, on the parameters it gives it (default_params)."""
+    mod = controller_for(scn)
+    rules = [x for x in param_rules(mod, scn) if check_gains or x.kind != "gain"]
+    _apply_rules(r, rules, mod.default_params(scn), scn.controller.variant)
+
+
+def _rotors(r: _Reader, vehicle_sec) -> Rotors:
+    """``[vehicle.rotors]`` (that the airframe can hover and is physical: the parameter rules, _check_vehicle)."""
     name = "vehicle.rotors"
     s = r.section(name, ("layout", "arm", "thrust_min", "c_tau_f", "spin", "time_constant"),
                   optional=("thrust_max", "k_f", "omega_max"), data=vehicle_sec)
@@ -269,16 +420,12 @@ def _rotors(r: _Reader, vehicle_sec, vehicle: Vehicle) -> Rotors:
     if (not isinstance(spin, list) or len(spin) != 4
             or any(isinstance(x, bool) or x not in (1, -1) for x in spin)):
         raise r.err(f"{name}.spin", f"must be a list of 4 values +1 or -1, got {spin!r}")
-    rx, ry = rotor_positions(layout, arm)
-    if rows_orthogonality(rx, ry, [x * c_tau_f for x in spin]) > 1e-9:
-        raise r.err(f"{name}.spin", f"{spin!r}: adjacent rotors must spin in opposite directions (e.g. [1, -1, 1, -1]); "
-                                    f"otherwise roll, pitch and yaw are not independent")
     k_f = r.number(s, name, "k_f") if "k_f" in s else None
     omega_max = r.number(s, name, "omega_max") if "omega_max" in s else None
-    if (k_f is None) != (omega_max is None) and "thrust_max" not in s:
-        raise r.err(name, "give thrust_max (N), or k_f and omega_max (f_max = k_f omega_max^2)")
     if omega_max is not None and k_f is None:
         raise r.err(f"{name}.omega_max", "needs k_f (N/(rad/s)^2) to give a thrust")
+    if (k_f is None) != (omega_max is None) and "thrust_max" not in s:
+        raise r.err(name, "give thrust_max (N), or k_f and omega_max (f_max = k_f omega_max^2)")
     if "thrust_max" in s:
         f_max = r.number(s, name, "thrust_max")
         if omega_max is not None and abs(k_f * omega_max ** 2 - f_max) > 1e-9 * f_max:
@@ -288,43 +435,39 @@ def _rotors(r: _Reader, vehicle_sec, vehicle: Vehicle) -> Rotors:
         f_max = k_f * omega_max ** 2
     else:
         raise r.err(f"{name}.thrust_max", "missing key (or give k_f and omega_max)")
-    if not f_max > f_min:
-        raise r.err(f"{name}.thrust_max", f"must exceed thrust_min = {f_min:g} N, got {f_max:g} N")
-    weight = vehicle.mass * vehicle.gravity
-    if not 4 * f_max > weight:
-        raise r.err(f"{name}.thrust_max", f"4 rotors x {f_max:g} N = {4 * f_max:g} N cannot lift the weight "
-                                          f"m g = {weight:g} N; rule: f_max n > m g")
-    if not 4 * f_min < weight:
-        raise r.err(f"{name}.thrust_min", f"4 rotors x {f_min:g} N = {4 * f_min:g} N exceed the weight m g = {weight:g} N; "
-                                          f"rule: f_min n < m g (the vehicle must be able to hover)")
+    # f_min < f_max, n f_max > m g > n f_min and the geometry: the parameter rules (_check_vehicle)
     return Rotors(layout, arm, f_min, f_max, c_tau_f, tuple(int(x) for x in spin), tau_m, k_f, omega_max)
 
 
-def _practical(r: _Reader, data, vehicle: Vehicle) -> Practical:
+def _practical(r: _Reader, data) -> Practical:
     name = "practical"
     keys = ("position_boundary", "error_linear", "error_margin", "s_cap", "thrust_headroom", "max_tilt_deg",
             "attitude_rate_linear", "attitude_rate_margin", "desired_input", "thrust")
+    keys += ("attitude_s_linear", "attitude_s_margin")
     s = r.section(name, keys)
     pr = Practical(
         r.number(s, name, "position_boundary"), r.number(s, name, "error_linear", nonneg=True),
         r.number(s, name, "error_margin"), r.number(s, name, "s_cap"),
         r.number(s, name, "thrust_headroom", nonneg=True), r.number(s, name, "max_tilt_deg"),
         r.number(s, name, "attitude_rate_linear", nonneg=True), r.number(s, name, "attitude_rate_margin"),
-        r.choice(s, name, "desired_input", ("direct", "paper39")), r.choice(s, name, "thrust", ("projected", "norm")))
-    if not pr.thrust_headroom < 0.5:
-        raise r.err(f"{name}.thrust_headroom", f"must be < 0.5 (a fraction of each rotor's range kept for torque), "
-                                               f"got {pr.thrust_headroom!r}")
-    if not pr.max_tilt_deg < 90:
-        raise r.err(f"{name}.max_tilt_deg", f"must be in (0, 90) degrees, got {pr.max_tilt_deg!r}")
-    ro = vehicle.rotors
-    if ro is not None:
-        h = pr.thrust_headroom * (ro.thrust_max - ro.thrust_min)
-        lo, hi = 4 * (ro.thrust_min + h), 4 * (ro.thrust_max - h)
-        weight = vehicle.mass * vehicle.gravity
-        if not lo < weight < hi:
-            raise r.err(f"{name}.thrust_headroom", f"{pr.thrust_headroom:g} leaves the collective range [{lo:g}, {hi:g}] N, "
-                                                   f"which does not contain the hover thrust m g = {weight:g} N")
+        r.choice(s, name, "desired_input", ("direct", "paper39")), r.choice(s, name, "thrust", ("projected", "norm")),
+        r.number(s, name, "attitude_s_linear", nonneg=True), r.number(s, name, "attitude_s_margin"))
+    # thrust_headroom < 0.5, max_tilt in (0, 90) degrees, the collective range: the parameter rules
     return pr
+
+
+def _geometric(r: _Reader, data, controller: Controller) -> Geometric | None:
+    """``[geometric]``: the geometric baseline's gains (required when controller.variant = 'geometric')."""
+    name = "geometric"
+    if name not in data:
+        if controller.variant == "geometric":
+            raise r.err(name, "missing section (controller.variant = 'geometric' reads its gains there)")
+        return None
+    s = r.section(name, ("k_x_per_mass", "k_v_per_mass", "k_R", "k_Omega", "reference_derivative_cutoff",
+                         "desired_rates"))
+    return Geometric(r.number(s, name, "k_x_per_mass"), r.number(s, name, "k_v_per_mass"), r.number(s, name, "k_R"),
+                     r.number(s, name, "k_Omega"), r.number(s, name, "reference_derivative_cutoff", nonneg=True),
+                     r.choice(s, name, "desired_rates", ("model", "zero")))
 
 
 def _noise(r: _Reader, sim_sec) -> Noise:
@@ -347,3 +490,14 @@ def _wind(r: _Reader, sim_sec) -> Wind:
     vel = r.exprs(s, name, "velocity", 3) if "velocity" in s else Wind().velocity
     drag = r.number(s, name, "drag", nonneg=True) if "drag" in s else 0.0
     return Wind(vel, drag)
+
+
+def _simulation_limits(r: _Reader, sim: Simulation):
+    """The derived integers (substeps, periods) of :func:`fxtsym.scenarios.limits.timing`, under the scenario's keys."""
+    names = {k: f"simulation.{k}" for k in ("duration", "control_rate", "integration_step")}
+    try:
+        timing(sim.duration, sim.control_rate, sim.integration_step, names=names)
+    except InputError as exc:
+        msg = str(exc)
+        key = next((v for v in names.values() if msg.startswith(v + "=")), "simulation")
+        raise r.err(key, msg[len(key) + 1:] if msg.startswith(key + "=") else msg) from None

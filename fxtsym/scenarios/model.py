@@ -7,12 +7,14 @@ derived signals (v_d, a_d, d2 and d3 in the units of (31)-(34)) are exact SymPy 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 from dataclasses import dataclass, fields
 
 import numpy as np
 import sympy as sp
 
-__all__ = ["T", "Rotors", "Vehicle", "Controller", "Practical", "Noise", "Wind", "PositionGains", "AttitudeGains", "Differentiator", "Trajectory", "Disturbances",
+__all__ = ["T", "Rotors", "Vehicle", "Controller", "Practical", "Geometric", "Noise", "Wind", "PositionGains", "AttitudeGains", "Differentiator", "Trajectory", "Disturbances",
            "Initial", "Simulation", "Scenario", "replace", "field_names"]
 
 #: the time symbol of scenario expressions
@@ -44,12 +46,12 @@ class Vehicle:
 @dataclass(frozen=True)
 class Controller:
     """``[controller]``: which controller the scenario uses."""
-    variant: str = "paper"      # "paper" | "practical"
+    variant: str = "paper"      # "paper" | "practical" | "geometric"
 
 
 @dataclass(frozen=True)
 class Practical:
-    """``[practical]``: the flight-ready variant's limits (P1-P8 of :mod:`fxtsym.quadrotor.practical`)."""
+    """``[practical]``: the flight-ready variant's limits (P1-P9 of :mod:`fxtsym.quadrotor.practical`)."""
     position_boundary: float    # m/s
     error_linear: float         # m
     error_margin: float         # m
@@ -60,6 +62,19 @@ class Practical:
     attitude_rate_margin: float  # rad/s
     desired_input: str          # "direct" | "paper39"
     thrust: str                 # "projected" | "norm"
+    attitude_s_linear: float = math.inf   # rad/s (P9; inf: off)
+    attitude_s_margin: float = 1.0        # rad/s
+
+
+@dataclass(frozen=True)
+class Geometric:
+    """``[geometric]``: gains of the geometric baseline (Lee, Leok, McClamroch, :mod:`fxtsym.baselines.geometric`)."""
+    k_x_per_mass: float         # 1/s^2: the position gain is k_x = k_x_per_mass * mass (N/m)
+    k_v_per_mass: float         # 1/s: the velocity gain is k_v = k_v_per_mass * mass (N s/m)
+    k_R: float                  # N m/rad, attitude gain (absolute, J in kg m^2)
+    k_Omega: float              # N m s/rad, angular-velocity gain
+    reference_derivative_cutoff: float   # rad/s, low-pass of the reference's jerk, snap, psi_d'' (0: taken as 0)
+    desired_rates: str          # "model": Omega_c, Omega_c' from the nominal model; "zero": both 0
 
 
 @dataclass(frozen=True)
@@ -154,12 +169,13 @@ class Scenario:
     simulation: Simulation
     controller: Controller = Controller()
     practical: Practical | None = None
+    geometric: Geometric | None = None
 
     # -- derived signals (exact, SymPy) ------------------------------------------------
     def d2_accel(self):
         """d2 as the acceleration that enters (32) (m/s^2)."""
         d = self.disturbances
-        scale = 1 / sp.nsimplify(self.vehicle.mass) if d.d2_units == "N" else 1
+        scale = 1 / _exact(self.vehicle.mass) if d.d2_units == "N" else 1
         return tuple(x * scale for x in d.d2)
 
     def d3_accel(self):
@@ -167,8 +183,7 @@ class Scenario:
         d = self.disturbances
         if d.d3_units == "rad/s^2":
             return tuple(d.d3)
-        Minv = sp.Matrix(self.vehicle.inertia).applyfunc(sp.nsimplify).inv()
-        return tuple(Minv @ sp.Matrix(d.d3))
+        return tuple(_exact_inverse(self.vehicle.inertia) @ sp.Matrix(d.d3))
 
     def reference(self):
         """(p_d, v_d, a_d) as tuples of SymPy expressions in t."""
@@ -193,6 +208,18 @@ class Scenario:
             return {k: np.stack([np.broadcast_to(np.asarray(f(t), dtype=float), t.shape) for f in fl])
                     for k, fl in fns.items()}
         return evaluate
+
+
+@functools.lru_cache(maxsize=256)
+def _exact(x: float):
+    """The rational SymPy reads a float as (``nsimplify``: 4.34 -> 217/50), once per value (it is slow)."""
+    return sp.nsimplify(x)
+
+
+@functools.lru_cache(maxsize=64)
+def _exact_inverse(inertia: tuple):
+    """M^-1 of the inertia rows, exact over the rationals of :func:`_exact`, once per inertia."""
+    return sp.ImmutableMatrix(inertia).applyfunc(_exact).inv()
 
 
 def replace(scn: Scenario, **sections) -> Scenario:

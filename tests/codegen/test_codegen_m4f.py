@@ -29,7 +29,7 @@ def test_float_library_builds_for_m4f_with_single_precision_only(gen_dir, tmp_pa
     require_m4f(need_qemu=False)
     objs = B.compile_m4f_objects(gen_dir, tmp_path)
     ext = B.check_single_precision(objs)
-    assert {"expf", "logf", "tanhf"} <= set(ext)
+    assert {"expf", "expm1f", "logf"} <= set(ext)
     for obj in objs:
         out = subprocess.run(["arm-none-eabi-size", "-A", str(obj)], capture_output=True, text=True,
                              check=True).stdout
@@ -107,10 +107,30 @@ def test_bench_script_runs(gen_dir, tmp_path):  # noqa: F811
     import json
     import sys
     out = tmp_path / "bench.json"
+    # the baseline is the checked-in generated/ of HEAD when this is a git checkout (else none)
+    git = subprocess.run(["git", "-C", str(ROOT), "cat-file", "-e", "HEAD:generated/float/fxt_kernels.c"],
+                         capture_output=True)
+    base = ["--baseline-rev", "HEAD"] if git.returncode == 0 else ["--no-baseline"]
     res = subprocess.run([sys.executable, str(ROOT / "codegen" / "bench.py"), "--gen", str(gen_dir), "--steps", "3",
-                          "--host-steps", "2000", "--json", str(out)], capture_output=True, text=True, timeout=900)
+                          "--host-steps", "2000", "--host-runs", "2", *base, "--json", str(out)],
+                         capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout + res.stderr
     fig = json.loads(out.read_text())
     assert 1000 < fig["m4f_instructions"] < 100000 and 0 < fig["m4f_stack_bytes"] < 8192
     assert fig["host_double_ns"] > 0 and fig["m4f_text_bytes"] > 0
+    split = fig["m4f_instructions_split"]
+    assert abs(sum(split.values()) - fig["m4f_instructions"]) <= 1
+    assert split["kernel_and_wrapper"] > 1000 and split["checks_and_copies"] > 0 and split["libm"] > 0
+    # the calls counted in the C source: expf, logf, sinf and cosf are in every version of the step
+    assert all(fig["calls"].get(n, 0) >= 1 for n in ("expf", "logf", "sinf", "cosf")), fig["calls"]
+    if git.returncode == 0:
+        b = fig["baseline"]
+        assert b["m4f_instructions"] > 1000 and b["host_float_ns"] > 0 and b["calls"]["expf"] >= 1
     assert "ns" in res.stdout and ("all targets met" in res.stdout or "MISSED" in res.stdout)
+    # issue 9: the practical variant's step + mixer, and the geometric baseline's, measured beside it
+    var = fig["variants"]
+    for name in ("practical", "geometric"):
+        assert var[name]["m4f_instructions"] > 1000 and 0 < var[name]["m4f_stack_bytes"] < 8192, name
+        assert var[name]["double_precision"] is None and var[name]["calls"].get("sqrtf", 0) >= 1, name
+        assert "fxt_quav_mix" in var[name]["m4f_instructions_by_function"], name
+    assert "practical: M4F instructions/step <= 10000" in res.stdout
