@@ -117,7 +117,7 @@ def test_near_the_switch_of_the_heading_guard_the_frame_stays_continuous():
 
 def test_filter_rate_and_step_are_40():
     uf, u = ca.SX.sym("uf", 3), ca.SX.sym("u", 3)
-    F = ca.Function("f", [uf, u], [desired.filter_rate(uf, u, 15.0), desired.filter_step(uf, u, 15.0, 0.002)])
+    F = ca.Function("f", [uf, u], [desired.filter_rate(uf, u, 15.0), desired.filter_step(uf, u, desired.filter_decay(15.0, 0.002))])
     a, b = np.array([0.1, -0.2, 9.0]), np.array([1.0, 0.5, 10.0])
     r, s = (np.array(v).ravel() for v in F(a, b))
     np.testing.assert_allclose(r, -15.0 * (a - b), rtol=1e-15)

@@ -246,7 +246,7 @@ def test_region_records_have_their_fields(cert3):
     d = cert3.to_dict()
     assert list(d) == ["lambda", "c", "positive", "status", "regions", "min", "argmin", "counterexample",
                        "phi_counterexample_upper", "phi_counterexample_upper_str", "phi_counterexample_mp", "seconds",
-                       "prec", "notes"]
+                       "prec", "notes", "psi_counterexample_upper"]
     assert d["argmin"] == cert3.argmin and d["min"] == cert3.min and d["notes"] == list(cert3.notes)
     r = d["regions"]
     assert set(r["near0"]) == {"eps", "eps_le_exp_minus_half", "eta", "F", "psi_lower_bound", "phi_lower_bound", "proved"}
