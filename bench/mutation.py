@@ -57,6 +57,10 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 DESELECT = ["tests/codegen/test_codegen_generate.py::test_generating_in_two_processes_is_byte_identical"]
+#: test folders not run against mutants: the campaign tests fly through `fxtsym campaign` in subprocesses
+#: started in a temporary working folder (and Dask workers), where mutmut's trampolines cannot find the
+#: [tool.mutmut] configuration; the flights they check are the simulator's, which tests/sim covers in-process
+EXCLUDED_TESTS = ("tests/campaign/",)
 #: the pseudo test file of the stats: what `fxtsym generate` reaches
 GENERATE = "<fxtsym generate>"
 #: modules whose mutants change what `fxtsym generate` writes (its import closure in these folders)
@@ -266,7 +270,8 @@ def collect_stats(work: Path, out: Path) -> dict:
     """Per test file: the mutated functions it reaches (trampolines in 'stats' mode), its duration, its outcome.
     Only files whose key (:func:`_stats_key`) changed are run again."""
     (work / "_fxt_mutation_stats.py").write_text(STATS_PLUGIN)
-    files = sorted(str(p.relative_to(work)) for p in (work / "tests").rglob("test_*.py"))
+    files = sorted(f for f in (str(p.relative_to(work)) for p in (work / "tests").rglob("test_*.py"))
+                   if not f.startswith(EXCLUDED_TESTS))
     stats = json.loads(out.read_text()) if out.is_file() else {}
     stats = {f: v for f, v in stats.items() if f in files}
     (work / "_fxt_mutation_gen.py").write_text(GEN_STATS)
