@@ -24,7 +24,10 @@ two it prints
     steps, divided by N; split into the kernel and its wrapper (fxt_quav_step with the kernel
     inlined into it; before issue 14 phase 2 the exported kernel and the wrapper), the
     finiteness checks and struct copies they call (fxt__*_nan, memcpy; before, the pack/unpack
-    functions), libm (everything else) and, for the new kernel, the functions they are spent in;
+    functions; since h14c inlined into fxt_quav_step too), libm (everything else) and, for the new
+    kernel, the functions they are spent in; and the same count with a parameter edited before
+    every step (-DFXT_BENCH_EDIT: each step checks the parameters in full instead of comparing
+    them with the state's record of checked parameters);
   * .text of the float library for the M4F (our two objects, and what linking
     fxt_quav_init + fxt_quav_step adds to a program, libm included);
   * stack: the -fstack-usage frames of fxt_quav_step and the kernel, and the high-water mark
@@ -212,11 +215,14 @@ def split_of(per_fn: dict) -> dict:
     return {k: round(parts[k], 1) for k in SPLIT}
 
 
-def m4f_instructions(gen: Path, work: Path, steps: int, mix: bool = False):
+def m4f_instructions(gen: Path, work: Path, steps: int, mix: bool = False, edit: bool = False):
     """(instructions per step, {function: instructions per step}, stack bytes) of fxt_quav_step (and
-    fxt_quav_mix after it, with ``mix``) replaying the recorded flight on QEMU."""
-    elf = B.compile_m4f(gen, work / "bench_m4f.elf", main=HERE / "bench" / "bench_m4f.c",
-                        extra=["-I" + str(HERE / "bench")] + (["-DFXT_BENCH_MIX"] if mix else []))
+    fxt_quav_mix after it, with ``mix``) replaying the recorded flight on QEMU; with ``edit`` a parameter
+    is edited before every step (every step checks the parameters in full)."""
+    elf = B.compile_m4f(gen, work / ("bench_m4f_edit.elf" if edit else "bench_m4f.elf"),
+                        main=HERE / "bench" / "bench_m4f.c",
+                        extra=["-I" + str(HERE / "bench")] + (["-DFXT_BENCH_MIX"] if mix else []) +
+                        (["-DFXT_BENCH_EDIT"] if edit else []))
     counts = {}
     stack = None
     for n in (0, steps):
@@ -260,12 +266,14 @@ def m4f_text(gen: Path, work: Path):
     return lib_text, texts[True] - texts[False], stack_frames, ext
 
 
-def measure_m4f(gen: Path, work: Path, steps: int, mix: bool = False) -> dict:
+def measure_m4f(gen: Path, work: Path, steps: int, mix: bool = False, edit: bool = False) -> dict:
     work.mkdir(parents=True, exist_ok=True)
     per_step, per_fn, stack = m4f_instructions(gen, work, steps, mix)
     lib_text, linked_text, frames, ext = m4f_text(gen, work)
+    edited = m4f_instructions(gen, work, steps, mix, edit=True)[0] if edit else None
     return {
         "m4f_instructions": per_step,
+        "m4f_instructions_params_edited": edited,
         "m4f_instructions_split": split_of(per_fn),
         "m4f_instructions_by_function": {k: round(v, 1) for k, v in
                                          sorted(per_fn.items(), key=lambda kv: -kv[1])[:14]},
@@ -362,6 +370,7 @@ def report(res: dict, base: dict | None, base_label: str, base_commit: str | Non
     row("host float, ns/step (median)", "host_float_ns", "{:.1f}", "ns")
     if "m4f_instructions" in res:
         row("Cortex-M4F instructions/step", "m4f_instructions", "{:.0f}", "instr")
+        row("  params edited before every step", "m4f_instructions_params_edited", "{:.0f}", "instr")
         for part in SPLIT:
             v = res["m4f_instructions_split"][part]
             w = b.get("m4f_instructions_split", {}).get(part)
@@ -484,7 +493,7 @@ def main(argv=None) -> int:
         else:
             for k, g in gens.items():
                 try:
-                    res[k].update(measure_m4f(g, work / f"m4f_{k}", args.steps))
+                    res[k].update(measure_m4f(g, work / f"m4f_{k}", args.steps, edit=True))
                 except (subprocess.CalledProcessError, RuntimeError) as exc:
                     if k == "new":
                         raise

@@ -18,6 +18,8 @@
 #define FXT_BENCH_LEN 2000
 #endif
 
+/* FXT_BENCH_EDIT: a parameter (k_eps) is edited before every step, alternating between its value and 0.1%
+ * more, so that every step checks the parameters in full (the worst case of the run-time check) */
 /* FXT_BENCH_MIX: each step is fxt_quav_step followed by the mixer fxt_quav_mix (scenarios with rotors) */
 #if defined(FXT_BENCH_MIX) && !defined(FXT_QUAV_ROTOR_COMMAND_N)
 #error "FXT_BENCH_MIX needs a generation with rotors (fxt_quav_mix)"
@@ -32,6 +34,9 @@ typedef struct {
     fxt_quav_rotor_command rc;
 #endif
     fxt_real dt;
+#ifdef FXT_BENCH_EDIT
+    fxt_real k_eps[2];
+#endif
     fxt_quav_measurement y[FXT_BENCH_LEN];
 } fxt_bench;
 
@@ -58,6 +63,10 @@ static int fxt_bench_setup(fxt_bench *b)
     if (status == FXT_OK) {
         status = fxt_quav_reset(&b->p, &b->x);
     }
+#ifdef FXT_BENCH_EDIT
+    b->k_eps[0] = b->p.k_eps;
+    b->k_eps[1] = b->p.k_eps * (fxt_real)1.001;
+#endif
     return status;
 }
 
@@ -68,6 +77,9 @@ static int fxt_bench_step(fxt_bench *b, long k)
     if (i == 0 && k > 0) {
         (void)fxt_quav_reset(&b->p, &b->x);
     }
+#ifdef FXT_BENCH_EDIT
+    b->p.k_eps = b->k_eps[k & 1];
+#endif
 #ifdef FXT_BENCH_MIX
     return fxt_quav_step(&b->p, &b->x, &b->r, &b->y[i], b->dt, &b->u) | fxt_quav_mix(&b->p, &b->u, &b->rc);
 #else

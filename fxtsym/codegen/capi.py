@@ -16,7 +16,7 @@ from .emit import double_literal, float_literal
 from .names import check_c_identifier
 
 __all__ = ["KINDS", "CStruct", "render_api", "render_template", "template_text", "TEMPLATE_NAMES",
-           "check_layout", "template_files", "kernel_args"]
+           "check_layout", "template_files", "kernel_args", "RECORD", "RECORD_VALID", "internal_members"]
 
 #: LAYOUT key -> (C struct tag suffix, macro stem, description)
 KINDS = {
@@ -30,6 +30,10 @@ KINDS = {
 }
 #: kinds a layout may omit (the mixer's output exists only for a scenario with rotors)
 OPTIONAL_KINDS = ("rotor_command",)
+
+#: members of fxt_quav_state after the layout's, in the C struct only (not in pack/unpack, not in the .casadi
+#: Functions): the record of the last parameters that passed fxt_quav_params_check, bit for bit, and its flag
+RECORD, RECORD_VALID = "checked_params", "checked_params_valid"
 
 #: template files shipped in fxtsym/codegen/templates
 TEMPLATE_NAMES = ("fxt.h.in", "fxt.c.in", "README.md.in")
@@ -99,21 +103,37 @@ def _comment(text: str) -> str:
     return text.replace("*/", "* /").replace("/*", "/ *")
 
 
-def _struct_decl(s: CStruct, units: dict) -> str:
-    lines = [f"/** {KINDS[s.kind][2]} ({s.size} values) */", "typedef struct {"]
+def internal_members(structs: dict) -> dict:
+    """{kind: ((name, size), ...)} of the members the C structs have after the layout's (:data:`RECORD`)."""
+    return {"state": ((RECORD, structs["params"].size), (RECORD_VALID, 1))}
+
+
+def _struct_decl(s: CStruct, units: dict, internal=()) -> str:
+    lines = [f"/** {KINDS[s.kind][2]} ({s.size} values{' in the vector layout' if internal else ''}) */",
+             "typedef struct {"]
     for name, n in s.fields:
         decl = f"    fxt_real {name};" if n == 1 else f"    fxt_real {name}[{n}];"
         unit = units.get(name)
         lines.append(f"{decl:<34}/* {_comment(unit)} */" if unit else decl)
+    if internal:
+        (rec, n), (valid, _) = internal
+        lines.append(f"    /* Not part of the vector layout (not in pack/unpack or the .casadi Functions): the parameters of\n"
+                     f"     * the last call that checked them (fxt_quav_reset, fxt_quav_step), bit for bit, in\n"
+                     f"     * fxt_quav_params_pack order, valid when {valid} is 1.  fxt_quav_step checks params in full\n"
+                     f"     * only when they differ from this record.  Written by reset and step, cleared by\n"
+                     f"     * fxt_quav_state_unpack; do not write into them. */")
+        lines.append(f"    fxt_real {rec}[FXT_QUAV_PARAMS_N];")
+        lines.append(f"    fxt_real {valid};")
     lines.append(f"}} {s.tag};")
     return "\n".join(lines)
 
 
-def _pack_functions(s: CStruct) -> str:
+def _pack_functions(s: CStruct, internal=()) -> str:
     pk = [f"void {s.tag}_pack(const {s.tag} *s, fxt_real v[{s.macro}])", "{"]
     uk = [f"void {s.tag}_unpack(const fxt_real v[{s.macro}], {s.tag} *s)", "{"]
     if any(n > 1 for _, n in s.fields):
         pk.append("    int i;")
+    if any(n > 1 for _, n in s.fields) or internal:
         uk.append("    int i;")
     k = 0
     for name, n in s.fields:
@@ -124,27 +144,58 @@ def _pack_functions(s: CStruct) -> str:
             pk.append(f"    for (i = 0; i < {n}; ++i) {{\n        v[{k} + i] = s->{name}[i];\n    }}")
             uk.append(f"    for (i = 0; i < {n}; ++i) {{\n        s->{name}[i] = v[{k} + i];\n    }}")
         k += n
+    if internal:
+        (rec, n), (valid, _) = internal
+        uk.append(f"    /* a state from a vector has no record of checked parameters: the next step checks them */\n"
+                  f"    for (i = 0; i < {n}; ++i) {{\n        s->{rec}[i] = FXT__ZERO;\n    }}\n"
+                  f"    s->{valid} = FXT__ZERO;")
     pk.append("}")
     uk.append("}")
     return "\n".join(pk) + "\n\n" + "\n".join(uk)
 
 
-def _nan_function(s: CStruct) -> str:
-    """``fxt__<kind>_nan(s)``: 0 when every member of *s is finite, NaN otherwise.
+def _nan_sum(signature: str, terms: list, comment: str) -> str:
+    """A static function ``signature`` returning 0 when every term is finite, NaN otherwise.
 
     x * 0 is +-0 for finite x and NaN for NaN and +-Inf (IEEE 754; hence no -ffast-math), and a sum
     of such terms is 0 exactly when all are finite.  Straight-line code, four partial sums."""
-    terms = []
-    for name, n in s.fields:
-        terms += [f"s->{name}"] if n == 1 else [f"s->{name}[{i}]" for i in range(n)]
     acc = ["a", "b", "c", "d"][:min(4, len(terms))]
-    lines = [f"static fxt_real fxt__{KINDS[s.kind][0]}_nan(const {s.tag} *s)", "{",
+    lines = [f"/* {comment} */", f"static fxt_real {signature}", "{",
              f"    fxt_real {', '.join(f'{a} = {t} * FXT__ZERO' for a, t in zip(acc, terms))};"]
     for i, t in enumerate(terms[len(acc):]):
         lines.append(f"    {acc[i % len(acc)]} += {t} * FXT__ZERO;")
     total = {1: "a", 2: "a + b", 3: "(a + b) + c", 4: "(a + b) + (c + d)"}[len(acc)]
     lines += [f"    return {total};", "}"]
     return "\n".join(lines)
+
+
+def _nan_function(s: CStruct) -> str:
+    """``fxt__<kind>_nan(s)``: 0 when every member of *s in the layout is finite, NaN otherwise."""
+    terms = []
+    for name, n in s.fields:
+        terms += [f"s->{name}"] if n == 1 else [f"s->{name}[{i}]" for i in range(n)]
+    return _nan_sum(f"fxt__{KINDS[s.kind][0]}_nan(const {s.tag} *s)", terms,
+                    f"0 when every member of *s (the layout's) is finite, NaN otherwise")
+
+
+def _output_check(role: str, where: dict, structs: dict, unbounded) -> tuple[str, str]:
+    """(definition, call) of the check of a kernel's outputs that :mod:`.ranges` could not bound
+    (``unbounded``: [(kind, field, element)]); ("", "") when every output is bounded (no check needed).
+    ``where`` maps an output kind to (C parameter name, the wrapper's pointer to that struct, its C type)."""
+    if not unbounded:
+        return "", ""
+    terms, kinds = [], []
+    for kind, field, j in unbounded:
+        n = dict(structs[kind].fields)[field]
+        terms.append(_member_value(where[kind][0] + "->", field, n, j))
+        if kind not in kinds:
+            kinds.append(kind)
+    kinds = [k for k in where if k in kinds]
+    params = ", ".join(f"const {where[k][2]} *{where[k][0]}" for k in kinds)
+    call = f"fxt__{role}_output_nan({', '.join(where[k][1] for k in kinds)})"
+    comment = (f"0 when the outputs of the {role} kernel that can overflow are finite, NaN otherwise; the others\n"
+               f" * are finite for every finite input (fxtsym.codegen.ranges: interval analysis of the kernel)")
+    return _nan_sum(f"fxt__{role}_output_nan({params})", terms, comment), call
 
 
 def _member(prefix: str, field: str, n: int) -> str:
@@ -250,6 +301,77 @@ def time_and_cache_docs(structs: dict, cache) -> tuple[str, str]:
     return "\n".join(h), "".join(md)
 
 
+def _record_functions(structs: dict, precision: str) -> str:
+    """The record of checked parameters in the state (:data:`RECORD`): the bitwise comparison the step
+    makes on every call, and the store after a check the parameters passed."""
+    P = structs["params"]
+    bits = "uint32_t" if precision == "float" else "uint64_t"
+    cmp, k = [], 0
+    for name, n in P.fields:
+        for i in range(n):
+            op = "d =" if k == 0 else "d |="
+            cmp.append(f"    {op} fxt__bits_of(&{_member_value('params->', name, n, i)}) ^ "
+                       f"fxt__bits_of(&state->{RECORD}[{k}]);")
+            k += 1
+    body = "\n".join(cmp)
+    return f"""/* ------------------------------------------------------------------ record of checked parameters
+ * fxt_quav_step checks params in full (fxt_quav_params_check) only when they differ from the record in
+ * the state (state->{RECORD}, the parameters of the last call that checked them, with
+ * state->{RECORD_VALID} = 1): compared bit for bit, so that any edit, even of the last bit, is
+ * checked before the kernel runs, and equal bits are parameters that passed the check. */
+typedef {bits} fxt__bits; /* the bits of one fxt_real */
+typedef char fxt__check_record_layout[(sizeof(fxt__bits) == sizeof(fxt_real) &&
+                                       sizeof(((fxt_quav_state *)0)->{RECORD}) == sizeof(fxt_quav_params)) ? 1 : -1];
+
+static fxt__bits fxt__bits_of(const fxt_real *x)
+{{
+    fxt__bits b;
+    memcpy(&b, x, sizeof b);
+    return b;
+}}
+
+/* 1 when state records exactly these parameters, every bit of every member, else 0 */
+static int fxt__params_recorded(const fxt_quav_params *params, const fxt_quav_state *state)
+{{
+    fxt__bits d;
+    if (!(state->{RECORD_VALID} == (fxt_real)1)) {{
+        return 0;
+    }}
+{body}
+    return d == 0;
+}}
+
+/* record params, which have just passed fxt_quav_params_check, in state (fxt_quav_params has no padding,
+ * fxt__check_params_layout: member k of params, in fxt_quav_params_pack order, is {RECORD}[k]) */
+static void fxt__params_record(const fxt_quav_params *params, fxt_quav_state *state)
+{{
+    memcpy(state->{RECORD}, params, sizeof state->{RECORD});
+    state->{RECORD_VALID} = (fxt_real)1;
+}}"""
+
+
+def _next_state_type(structs: dict) -> str:
+    """The type of the kernels' output state ``next``: the layout's members of fxt_quav_state (no record)."""
+    lines = ["/* the state the step and reset kernels write (the members of fxt_quav_state in the layout, without the\n"
+             " * record of checked parameters), copied into *state member by member when every output is finite */",
+             "typedef struct {"]
+    for name, n in structs["state"].fields:
+        lines.append(f"    fxt_real {name};" if n == 1 else f"    fxt_real {name}[{n}];")
+    lines.append("} fxt__next_state;")
+    return "\n".join(lines)
+
+
+def _state_store(structs: dict, indent: str = "    ") -> str:
+    """``state->m = next.m;`` for every member of the layout (the record is not in next)."""
+    lines = []
+    for name, n in structs["state"].fields:
+        if n == 1:
+            lines.append(f"{indent}state->{name} = next.{name};")
+        else:
+            lines += [f"{indent}state->{name}[{i}] = next.{name}[{i}];" for i in range(n)]
+    return "\n".join(lines)
+
+
 def _pack_prototypes(s: CStruct) -> str:
     return (f"void {s.tag}_pack(const {s.tag} *s, fxt_real v[{s.macro}]);\n"
             f"void {s.tag}_unpack(const fxt_real v[{s.macro}], {s.tag} *s);")
@@ -270,15 +392,21 @@ def _field_index(s: CStruct, name):
 
 def render_api(structs: dict, defaults: dict, *, precision: str, scenario: str, law: str,
                source_sha256: str, kernels: dict, kernels_c: str, cache=None, units: dict | None = None,
-               control_rate: float = 0.0, variant: str = "paper", rules=()) -> tuple[str, str]:
+               control_rate: float = 0.0, variant: str = "paper", rules=(), unbounded=None) -> tuple[str, str]:
     """Text of fxt.h and fxt.c.
 
     ``kernels``: the field-wise kernels (:class:`.fields.FieldKernel`) ``"step"``, ``"reset"``, and
     ``"constants"`` (the step's cached constants) and ``"mix"`` (scenarios with rotors) when present;
     ``kernels_c`` is their C text (static functions, :func:`fxtsym.codegen.emit.emit_static_kernels`);
     ``cache`` = (key, key field, value field) of the cached constants (with ``"constants"``); ``rules`` the
-    parameter rules (:mod:`fxtsym.quadrotor.rules`) of ``fxt_quav_params_check``."""
+    parameter rules (:mod:`fxtsym.quadrotor.rules`) of ``fxt_quav_params_check``; ``unbounded`` ({role:
+    [(kind, field, element)]}, :func:`fxtsym.codegen.ranges.unbounded_outputs`) the outputs of each kernel
+    that the wrapper checks for NaN/Inf (None: all of them)."""
     units = units or {}
+    internal = internal_members(structs)
+    if unbounded is None:
+        unbounded = {role: [(kind, f, j) for kind, f in k.outputs if f is not None
+                            for j in range(dict(structs[kind].fields)[f])] for role, k in kernels.items()}
     P, C = structs["params"], structs["command"]
     for name, n in P.fields:
         vals = defaults.get(name)
@@ -311,7 +439,16 @@ def render_api(structs: dict, defaults: dict, *, precision: str, scenario: str, 
         safe_doc = "    every member = 0."
     sizes = "\n".join(f"#define {s.macro} {s.size}" for s in structs.values())
     mix = kernels.get("mix")
-    mixer_decl, mixer_impl = _mixer_api(structs, precision, mix) if mix else ("", "")
+    mixer_decl, mixer_impl = _mixer_api(structs, precision, mix, unbounded.get("mix", ())) if mix else ("", "")
+    where = {"state": ("next", "&next", "fxt__next_state"), "command": ("command", "command", C.tag)}
+    step_check, step_call = _output_check("step", where, structs, unbounded.get("step", ()))
+    reset_check, reset_call = _output_check("reset", where, structs, unbounded.get("reset", ()))
+    step_output_check = (f" else if (!({step_call} == FXT__ZERO)) {{\n"
+                         f"            status = FXT_ERR_NONFINITE_OUTPUT;\n        }}" if step_check else "")
+    reset_output_check = (f"\n    if (!({reset_call} == FXT__ZERO)) {{\n"
+                          f"        return FXT_ERR_NONFINITE_OUTPUT;\n    }}" if reset_check else "")
+    # the finiteness checks of whole structs: the step's inputs (and the parameters, for the mixer)
+    nan_kinds = ["state", "setpoint", "meas"] + (["params"] if mix else [])
     constants_decl, step_constants = _step_constants(structs, kernels, cache, precision)
     step_in = {"params": "params->", "state": "state->", "setpoint": "setpoint->", "meas": "meas->", "dt": "&dt",
                "constants": "constants"}
@@ -325,7 +462,7 @@ def render_api(structs: dict, defaults: dict, *, precision: str, scenario: str, 
     h = render_template(
         "fxt.h.in", **common, time_doc=time_and_cache_docs(structs, cache)[0],
         size_macros=sizes,
-        structs="\n\n".join(_struct_decl(s, units) for s in structs.values()),
+        structs="\n\n".join(_struct_decl(s, units, internal.get(s.kind, ())) for s in structs.values()),
         safe_doc=safe_doc,
         pack_prototypes="\n".join(_pack_prototypes(s) for s in structs.values()),
         growth_doc=GROWTH_DOC[variant], mixer_decl=mixer_decl, params_check_decl=check_decl,
@@ -336,8 +473,12 @@ def render_api(structs: dict, defaults: dict, *, precision: str, scenario: str, 
         "fxt.c.in", **common,
         fabs="fabsf" if precision == "float" else "fabs",
         zero="0.0F" if precision == "float" else "0.0",
-        pack_functions="\n\n".join(_pack_functions(s) for s in structs.values()),
-        nan_functions="\n\n".join(_nan_function(s) for s in structs.values()),
+        pack_functions="\n\n".join(_pack_functions(s, internal.get(s.kind, ())) for s in structs.values()),
+        nan_functions="\n\n".join([_nan_function(structs[k]) for k in nan_kinds] +
+                                    [c for c in (step_check, reset_check) if c]),
+        record_functions=_record_functions(structs, precision),
+        state_store=_state_store(structs), step_output_check=step_output_check,
+        reset_output_check=reset_output_check, next_state_type=_next_state_type(structs),
         params_default=params_default,
         safe_thrust=safe_thrust,
         step=kernels["step"].name, reset=kernels["reset"].name, mixer_impl=mixer_impl,
@@ -358,7 +499,7 @@ GROWTH_DOC = {
 }
 
 
-def _mixer_api(structs: dict, precision: str, mix) -> tuple[str, str]:
+def _mixer_api(structs: dict, precision: str, mix, unbounded=()) -> tuple[str, str]:
     """Declaration and definition of fxt_quav_mix / fxt_quav_mix_safe around the field-wise mixer kernel ``mix``."""
     R = structs["rotor_command"]
     f_idx, _ = _field_index(R, "rotor_thrust")
@@ -374,6 +515,12 @@ def _mixer_api(structs: dict, precision: str, mix) -> tuple[str, str]:
                            for f in read for i in range(cmd[f])) or "FXT__ZERO"
     args = kernel_args(mix, structs, {"params": "params->", "command": "command->"}, {"rotor_command": "out->"})
     reads = ", ".join(read) or "nothing"
+    out_check, out_call = _output_check("mix", {"rotor_command": ("out", "out", R.tag)}, structs, unbounded)
+    out_test = (f"""
+    if (!({out_call} == FXT__ZERO)) {{
+        fxt_quav_mix_safe(params, out);
+        return FXT_ERR_NONFINITE_OUTPUT;
+    }}""" if out_check else "")
     decl = f"""
 
 /** The mixer: the command's thrust (N) and torque (N m, body) to four rotor thrusts (N) and speeds
@@ -389,7 +536,7 @@ int fxt_quav_mix(const fxt_quav_params *params, const fxt_quav_command *command,
 /** The safe rotor command: hover thrust mass * gravity / 4 on every rotor (clipped to the rotor limits)
  *  when params is not NULL and finite, else 0; the speeds that give it; saturated = 1. */
 void fxt_quav_mix_safe(const fxt_quav_params *params, fxt_quav_rotor_command *out);"""
-    impl = f"""void fxt_quav_mix_safe(const fxt_quav_params *params, fxt_quav_rotor_command *out)
+    impl = f"""{out_check + chr(10) + chr(10) if out_check else ""}void fxt_quav_mix_safe(const fxt_quav_params *params, fxt_quav_rotor_command *out)
 {{
     fxt_real v[FXT_QUAV_ROTOR_COMMAND_N];
     int i;
@@ -452,11 +599,7 @@ int fxt_quav_mix(const fxt_quav_params *params, const fxt_quav_command *command,
     if ({name}(arg, res, iw, w, 0) != 0) {{
         fxt_quav_mix_safe(params, out);
         return FXT_ERR_KERNEL;
-    }}
-    if (!(fxt__rotor_command_nan(out) == FXT__ZERO)) {{
-        fxt_quav_mix_safe(params, out);
-        return FXT_ERR_NONFINITE_OUTPUT;
-    }}
+    }}{out_test}
     return FXT_OK;
 }}
 
@@ -513,9 +656,12 @@ static int fxt__params_rule(const fxt_quav_params *params)
 /* the index (in the packed parameter vector) of the member each rule names */
 static const int fxt__params_rule_member[FXT__ATLEAST1({n})] = {{{members}}};
 
+/* fxt_quav_params has no padding: member k (fxt_quav_params_pack order) is the k-th fxt_real of its bytes */
+typedef char fxt__check_params_layout[sizeof(fxt_quav_params) == FXT_QUAV_PARAMS_N * sizeof(fxt_real) ? 1 : -1];
+
 int fxt_quav_params_check(const fxt_quav_params *params, int *member, int *rule)
 {{
-    fxt_real p[FXT_QUAV_PARAMS_N];
+    fxt_real v;
     int i, r;
     if (member != NULL) {{
         *member = -1;
@@ -526,9 +672,10 @@ int fxt_quav_params_check(const fxt_quav_params *params, int *member, int *rule)
     if (params == NULL) {{
         return FXT_ERR_NULL;
     }}
-    fxt_quav_params_pack(params, p);
     for (i = 0; i < FXT_QUAV_PARAMS_N; ++i) {{
-        if (!fxt__all_finite(&p[i], 1)) {{
+        /* member i, read from the struct's bytes (no copy of the struct, no pointer cast) */
+        memcpy(&v, (const unsigned char *)params + (size_t)i * sizeof v, sizeof v);
+        if (!fxt__all_finite(&v, 1)) {{
             if (member != NULL) {{
                 *member = i;
             }}

@@ -42,7 +42,7 @@ import casadi as ca
 from .. import __version__
 from ..core.errors import InputError
 from ..quadrotor import conventions
-from . import capi, emit
+from . import capi, emit, ranges
 from .fields import field_kernel
 from .names import check_c_identifier, check_exported_symbol, check_path_component
 from .output import GENERATOR_ID, MARKER, write_tree
@@ -99,6 +99,8 @@ class Plan:
     envelope: dict = field(default_factory=dict)    # input conditioning of the step: name -> (lo, hi)
     controller_module: str = ""  # the controller's module (fxtsym.*), hashed with the sources
     rules: list = field(default_factory=list)       # the parameter rules (fxtsym.quadrotor.rules) of the C check
+    # precision -> {role: [((kind, field), element, ranges.Range)]}: the proven range of every kernel output
+    output_ranges: dict = field(default_factory=dict)
 
 
 def _renamed(f: ca.Function, name: str) -> ca.Function:
@@ -212,7 +214,44 @@ def plan(scenario_path=None, *, controller=None, extra_functions=None) -> Plan:
         p.functions[prec] = fs
         p.python_functions[prec] = scalars + extra + vector
         p.kernels[prec] = kernels
+        p.output_ranges[prec] = kernel_output_ranges(kernels, prec, p.cache)
     return p
+
+
+def kernel_output_ranges(kernels: dict, precision: str, cache) -> dict:
+    """{role: [((kind, field), element, Range)]} of the step, reset and mixer kernels
+    (:func:`fxtsym.codegen.ranges.output_ranges`) with what their wrappers guarantee about the inputs:
+    every struct member finite, dt in (0, MAX], and the step's constants either the cached ones (in the
+    cache's range, which the step checks) or the constants kernel's outputs."""
+    big = ranges.real_max(precision)
+    known = {"dt": [ranges.Range(ranges.smallest_subnormal(precision), big)]}
+    if "constants" in kernels:
+        lo, hi = cache[3]
+        computed = ranges.output_ranges(kernels["constants"], precision, known)
+        known["constants"] = [ranges.Range(min(r.lo, lo), max(r.hi, hi), r.nan) for _, _, r in computed]
+    return {role: ranges.output_ranges(kernels[role], precision, known)
+            for role in ("step", "reset", "mix") if role in kernels}
+
+
+def _unbounded(p: Plan, precision: str) -> dict:
+    """{role: [(kind, field, element)]} of the outputs the C checks: those the analysis could not bound."""
+    return {role: [(kind, f, j) for (kind, f), j, r in rows if not ranges.is_bounded(r, precision)]
+            for role, rows in p.output_ranges[precision].items()}
+
+
+def _output_checks_manifest(p: Plan, precision: str) -> dict:
+    """{kernel role: {"checked": [member[element]], "bounded": {member[element]: [lo, hi]}}} for the manifest."""
+    out = {}
+    for role, rows in p.output_ranges[precision].items():
+        checked, bounded = [], {}
+        for (kind, f), j, r in rows:
+            label = f"{kind}.{f}[{j}]"
+            if ranges.is_bounded(r, precision):
+                bounded[label] = [r.lo, r.hi]
+            else:
+                checked.append(label)
+        out[role] = {"checked": checked, "bounded": bounded}
+    return out
 
 
 def _check_cache(constants: ca.Function, core: ca.Function, key, valid_range, structs, sizes) -> tuple:
@@ -297,7 +336,8 @@ def render(p: Plan) -> dict:
         static = emit.emit_static_kernels([k.function for k in kernels.values()], prec)
         h, c = capi.render_api(p.structs, p.defaults, precision=prec, scenario=p.scenario_name, law=p.law,
                                source_sha256=src_sha, kernels=kernels, kernels_c=static, cache=p.cache,
-                               units=p.units, control_rate=p.control_rate, variant=p.variant, rules=p.rules)
+                               units=p.units, control_rate=p.control_rate, variant=p.variant, rules=p.rules,
+                               unbounded=_unbounded(p, prec))
         api = {"structs": {s.tag: {"size": s.size, "fields": [{"name": n, "size": k} for n, k in s.fields]}
                            for s in p.structs.values()},
                "functions": ["fxt_quav_params_default", "fxt_quav_init", "fxt_quav_reset", "fxt_quav_step",
@@ -305,7 +345,8 @@ def render(p: Plan) -> dict:
                + ["fxt_tau_eval", "fxt_phi_eval", "fxt_h_eval"]}
         static_io = [{"name": k.name, **_io(k.function)} for k in kernels.values()]
         add(f"{prec}/fxt.h", _text(h), kind="c-header", precision=prec, api=api)
-        add(f"{prec}/fxt.c", _text(c), kind="c-source", precision=prec, api=api, static_kernels=static_io)
+        add(f"{prec}/fxt.c", _text(c), kind="c-source", precision=prec, api=api, static_kernels=static_io,
+            output_checks=_output_checks_manifest(p, prec))
         for f in p.python_functions.get(prec, []):
             check_path_component(f.name() + ".casadi", "casadi file name")
             add(f"casadi/{prec}/{f.name()}.casadi", _saved(f), kind="casadi-function", precision=prec,
@@ -329,6 +370,8 @@ def render(p: Plan) -> dict:
         "source_sha256": src_sha,
         "sources": src_rows,
         "layout": {k: [{"name": n, "size": m} for n, m in s.fields] for k, s in p.structs.items()},
+        "c_internal_members": {k: [{"name": n, "size": m} for n, m in v]
+                               for k, v in capi.internal_members(p.structs).items()},
         "default_params": {k: list(map(float, v)) for k, v in p.defaults.items()},
         "control_rate_hz": p.control_rate,
         "param_rules": _rules_manifest(p),
@@ -414,7 +457,8 @@ def _rules_markdown(p: Plan) -> str:
     return ("`fxt_quav_params_check(&params, &member, &rule)` checks the rules below in this order and reports the "
             "first one broken (its number `rule`, and `member`, the index of the member it names in the packed "
             "parameter vector).  `fxt_quav_reset`, `fxt_quav_step` (every call, so that parameters edited at run "
-            f"time are checked too){mix} run the same check and return `FXT_ERR_PARAMS` with the "
+            "time are checked too: in full when they differ, in any bit, from the state's record of the last "
+            f"parameters that passed){mix} run the same check and return `FXT_ERR_PARAMS` with the "
             "safe command.  `fxtsym generate` and the scenario loader refuse a scenario breaking any of them: the "
             "rules are one definition (`fxtsym.quadrotor.rules`) rendered here and applied there.  The loader "
             f"also warns when the principal moments break the triangle inequality by less than {tol:g}% (measured "
@@ -425,12 +469,16 @@ def _rules_markdown(p: Plan) -> str:
 
 def _structs_markdown(p: Plan) -> str:
     out = []
+    internal = capi.internal_members(p.structs)
     for s in p.structs.values():
         out.append(f"### `{s.tag}` ({s.size} values, macro `{s.macro}`)\n")
         out.append("| member | size | unit / meaning |\n|---|---|---|")
         for name, n in s.fields:
             unit = p.units.get(name, "").replace("|", "\\|")
             out.append(f"| `{name}` | {n} | {unit} |")
+        for name, n in internal.get(s.kind, ()):
+            out.append(f"| `{name}` | {n} | C struct only (not in the {s.size} values of pack/unpack and the `.casadi` "
+                       f"Functions): the record of checked parameters (section \"Calling the controller\") |")
         out.append("")
     return "\n".join(out)
 

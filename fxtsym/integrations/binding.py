@@ -74,9 +74,10 @@ class ControllerError(FxtError):
 
 # ----------------------------------------------------------------------------- structs
 class _Layout:
-    """Members of one struct kind: name -> (offset in fxt_real units, size)."""
+    """Members of one struct kind: name -> (offset in fxt_real units, size); ``internal``: the members the C
+    struct has after them (the state's record of checked parameters), name -> (offset, size), not exposed."""
 
-    def __init__(self, kind, fields):
+    def __init__(self, kind, fields, internal=()):
         self.kind = kind
         self.fields = tuple(fields)
         self.members, off = {}, 0
@@ -84,19 +85,26 @@ class _Layout:
             self.members[name] = (off, n)
             off += n
         self.size = off
+        self.internal = {}
+        for name, n in internal:
+            self.internal[name] = (off, n)
+            off += n
+        self.c_size = off     # sizeof the C struct, in fxt_real units
 
 
 class Struct:
     """One C struct of the controller: named members over its memory.
 
     A member of size 1 reads as a float, a longer one as a writable NumPy view; assigning to a
-    member writes the C memory.  ``array`` is the whole struct as one flat view (in the member
-    order of the manifest's layout, the order of ``fxt_quav_<kind>_pack``)."""
+    member writes the C memory.  ``array`` is the struct's members as one flat view (in the member
+    order of the manifest's layout, the order of ``fxt_quav_<kind>_pack``); the state's record of
+    checked parameters, which the C keeps after them, is not part of it (a new or copied state has
+    no record: its next step checks the parameters in full)."""
 
     __slots__ = ("_layout", "_buf", "array", "_ptr")
 
     def __init__(self, layout: _Layout, ctype, dtype):
-        buf = (ctype * max(layout.size, 1))()
+        buf = (ctype * max(layout.c_size, 1))()
         object.__setattr__(self, "_layout", layout)
         object.__setattr__(self, "_buf", buf)
         object.__setattr__(self, "array", np.frombuffer(buf, dtype=dtype, count=layout.size))
@@ -166,7 +174,7 @@ def _probe_source(layouts: dict) -> str:
     for kind, lay in layouts.items():
         tag = "fxt_quav_" + KINDS[kind][0]
         rows.append(f"sizeof({tag})")
-        rows += [f"offsetof({tag}, {_c_name(n, 'member')})" for n, _ in lay.fields]
+        rows += [f"offsetof({tag}, {_c_name(n, 'member')})" for n in list(lay.members) + list(lay.internal)]
     status = ", ".join(_MACROS[s.name] for s in Status)
     return ("/* fxtbind.c -- layout probe of the fxtsym Python binding (host only) */\n"
             "#include <stddef.h>\n#include \"fxt.h\"\n"
@@ -206,12 +214,12 @@ def _check_probe(lib, layouts: dict, itemsize: int, folder):
         raise InputError(f"{folder}: sizeof(fxt_real) = {real}, expected {itemsize}; rule: the precision folder matches")
     for kind, lay in layouts.items():
         size = nxt()
-        if size != lay.size * itemsize:
+        if size != lay.c_size * itemsize:
             raise InputError(f"{folder}: sizeof({KINDS[kind][0]}) = {size} bytes, the manifest's layout gives "
-                             f"{lay.size * itemsize}; rule: the manifest describes the generated C (regenerate)")
-        for name, _ in lay.fields:
+                             f"{lay.c_size * itemsize}; rule: the manifest describes the generated C (regenerate)")
+        for name, (at, _) in list(lay.members.items()) + list(lay.internal.items()):
             off = nxt()
-            want = lay.members[name][0] * itemsize
+            want = at * itemsize
             if off != want:
                 raise InputError(f"{folder}: offsetof({KINDS[kind][0]}, {name}) = {off}, the manifest's layout gives "
                                  f"{want}; rule: the manifest describes the generated C (regenerate)")
@@ -245,7 +253,7 @@ class Controller:
         for k in ("params", "state", "setpoint", "meas", "command"):
             if k not in kinds:
                 raise InputError(f"{art.folder / 'manifest.json'}: no layout of {k!r}; rule: regenerate with fxtsym generate")
-        self._layouts = {k: _Layout(k, art.fields(k)) for k in kinds}
+        self._layouts = {k: _Layout(k, art.fields(k), art.internal_fields(k)) for k in kinds}
         self.has_mixer = "rotor_command" in self._layouts
         ctype, dtype = (ctypes.c_double, np.float64) if precision == "double" else (ctypes.c_float, np.float32)
         self._ctype, self._dtype = ctype, dtype

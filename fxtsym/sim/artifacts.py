@@ -91,6 +91,11 @@ class Artifacts:
     def size(self, kind: str) -> int:
         return sum(n for _, n in self.fields(kind))
 
+    def internal_fields(self, kind: str) -> list[tuple[str, int]]:
+        """[(name, size)] of the members the C struct has after the layout's (the state's record of checked
+        parameters): in the C only, not in pack/unpack or the .casadi Functions."""
+        return [(f["name"], int(f["size"])) for f in self.manifest.get("c_internal_members", {}).get(kind, [])]
+
     @property
     def variant(self) -> str:
         """The controller variant of the generated code ("paper" or "practical")."""

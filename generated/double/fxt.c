@@ -4,6 +4,8 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "fxt.h"
 
@@ -1917,6 +1919,11 @@ void fxt_quav_state_unpack(const fxt_real v[FXT_QUAV_STATE_N], fxt_quav_state *s
         s->cache[i] = v[20 + i];
     }
     s->initialized = v[22];
+    /* a state from a vector has no record of checked parameters: the next step checks them */
+    for (i = 0; i < 31; ++i) {
+        s->checked_params[i] = FXT__ZERO;
+    }
+    s->checked_params_valid = FXT__ZERO;
 }
 
 void fxt_quav_setpoint_pack(const fxt_quav_setpoint *s, fxt_real v[FXT_QUAV_SETPOINT_N])
@@ -2051,39 +2058,22 @@ void fxt_quav_command_unpack(const fxt_real v[FXT_QUAV_COMMAND_N], fxt_quav_comm
     }
 }
 
-static fxt_real fxt__params_nan(const fxt_quav_params *s)
-{
-    fxt_real a = s->mass * FXT__ZERO, b = s->gravity * FXT__ZERO, c = s->inertia[0] * FXT__ZERO, d = s->inertia[1] * FXT__ZERO;
-    a += s->inertia[2] * FXT__ZERO;
-    b += s->inertia[3] * FXT__ZERO;
-    c += s->inertia[4] * FXT__ZERO;
-    d += s->inertia[5] * FXT__ZERO;
-    a += s->inertia[6] * FXT__ZERO;
-    b += s->inertia[7] * FXT__ZERO;
-    c += s->inertia[8] * FXT__ZERO;
-    d += s->lambda_x1 * FXT__ZERO;
-    a += s->lambda_s * FXT__ZERO;
-    b += s->k_s1 * FXT__ZERO;
-    c += s->K_s[0] * FXT__ZERO;
-    d += s->K_s[1] * FXT__ZERO;
-    a += s->K_s[2] * FXT__ZERO;
-    b += s->beta_m * FXT__ZERO;
-    c += s->beta_M * FXT__ZERO;
-    d += s->lambda_beta * FXT__ZERO;
-    a += s->lambda_omega * FXT__ZERO;
-    b += s->k_eps * FXT__ZERO;
-    c += s->gamma * FXT__ZERO;
-    d += s->K0[0] * FXT__ZERO;
-    a += s->K0[1] * FXT__ZERO;
-    b += s->K0[2] * FXT__ZERO;
-    c += s->diff_L * FXT__ZERO;
-    d += s->diff_lambda0 * FXT__ZERO;
-    a += s->diff_lambda1 * FXT__ZERO;
-    b += s->diff_velocity_aided * FXT__ZERO;
-    c += s->omega_d_dot_cutoff * FXT__ZERO;
-    return (a + b) + (c + d);
-}
+/* the state the step and reset kernels write (the members of fxt_quav_state in the layout, without the
+ * record of checked parameters), copied into *state member by member when every output is finite */
+typedef struct {
+    fxt_real t;
+    fxt_real u_f[3];
+    fxt_real z0[3];
+    fxt_real z1[3];
+    fxt_real omega_d_prev[3];
+    fxt_real omega_d_dot[3];
+    fxt_real t_lo;
+    fxt_real cache_key[3];
+    fxt_real cache[2];
+    fxt_real initialized;
+} fxt__next_state;
 
+/* 0 when every member of *s (the layout's) is finite, NaN otherwise */
 static fxt_real fxt__state_nan(const fxt_quav_state *s)
 {
     fxt_real a = s->t * FXT__ZERO, b = s->u_f[0] * FXT__ZERO, c = s->u_f[1] * FXT__ZERO, d = s->u_f[2] * FXT__ZERO;
@@ -2109,6 +2099,7 @@ static fxt_real fxt__state_nan(const fxt_quav_state *s)
     return (a + b) + (c + d);
 }
 
+/* 0 when every member of *s (the layout's) is finite, NaN otherwise */
 static fxt_real fxt__setpoint_nan(const fxt_quav_setpoint *s)
 {
     fxt_real a = s->p_d[0] * FXT__ZERO, b = s->p_d[1] * FXT__ZERO, c = s->p_d[2] * FXT__ZERO, d = s->v_d[0] * FXT__ZERO;
@@ -2122,6 +2113,7 @@ static fxt_real fxt__setpoint_nan(const fxt_quav_setpoint *s)
     return (a + b) + (c + d);
 }
 
+/* 0 when every member of *s (the layout's) is finite, NaN otherwise */
 static fxt_real fxt__measurement_nan(const fxt_quav_measurement *s)
 {
     fxt_real a = s->p[0] * FXT__ZERO, b = s->p[1] * FXT__ZERO, c = s->p[2] * FXT__ZERO, d = s->v[0] * FXT__ZERO;
@@ -2137,34 +2129,35 @@ static fxt_real fxt__measurement_nan(const fxt_quav_measurement *s)
     return (a + b) + (c + d);
 }
 
-static fxt_real fxt__command_nan(const fxt_quav_command *s)
+/* 0 when the outputs of the step kernel that can overflow are finite, NaN otherwise; the others
+ * are finite for every finite input (fxtsym.codegen.ranges: interval analysis of the kernel) */
+static fxt_real fxt__step_output_nan(const fxt__next_state *next, const fxt_quav_command *command)
 {
-    fxt_real a = s->thrust * FXT__ZERO, b = s->torque[0] * FXT__ZERO, c = s->torque[1] * FXT__ZERO, d = s->torque[2] * FXT__ZERO;
-    a += s->s[0] * FXT__ZERO;
-    b += s->s[1] * FXT__ZERO;
-    c += s->s[2] * FXT__ZERO;
-    d += s->s_omega[0] * FXT__ZERO;
-    a += s->s_omega[1] * FXT__ZERO;
-    b += s->s_omega[2] * FXT__ZERO;
-    c += s->e_p[0] * FXT__ZERO;
-    d += s->e_p[1] * FXT__ZERO;
-    a += s->e_p[2] * FXT__ZERO;
-    b += s->e_v[0] * FXT__ZERO;
-    c += s->e_v[1] * FXT__ZERO;
-    d += s->e_v[2] * FXT__ZERO;
-    a += s->e_p_dot_hat[0] * FXT__ZERO;
-    b += s->e_p_dot_hat[1] * FXT__ZERO;
-    c += s->e_p_dot_hat[2] * FXT__ZERO;
-    d += s->q_e[0] * FXT__ZERO;
-    a += s->q_e[1] * FXT__ZERO;
-    b += s->q_e[2] * FXT__ZERO;
-    c += s->q_e[3] * FXT__ZERO;
-    d += s->e_omega[0] * FXT__ZERO;
-    a += s->e_omega[1] * FXT__ZERO;
-    b += s->e_omega[2] * FXT__ZERO;
-    c += s->omega_d[0] * FXT__ZERO;
-    d += s->omega_d[1] * FXT__ZERO;
-    a += s->omega_d[2] * FXT__ZERO;
+    fxt_real a = next->u_f[0] * FXT__ZERO, b = next->u_f[1] * FXT__ZERO, c = next->u_f[2] * FXT__ZERO, d = next->z0[0] * FXT__ZERO;
+    a += next->z0[1] * FXT__ZERO;
+    b += next->z0[2] * FXT__ZERO;
+    c += next->z1[0] * FXT__ZERO;
+    d += next->z1[1] * FXT__ZERO;
+    a += next->z1[2] * FXT__ZERO;
+    b += next->cache[0] * FXT__ZERO;
+    c += next->cache[1] * FXT__ZERO;
+    d += command->thrust * FXT__ZERO;
+    a += command->torque[0] * FXT__ZERO;
+    b += command->torque[1] * FXT__ZERO;
+    c += command->torque[2] * FXT__ZERO;
+    d += command->s[0] * FXT__ZERO;
+    a += command->s[1] * FXT__ZERO;
+    b += command->s[2] * FXT__ZERO;
+    c += command->s_omega[0] * FXT__ZERO;
+    d += command->s_omega[1] * FXT__ZERO;
+    a += command->s_omega[2] * FXT__ZERO;
+    b += command->q_e[0] * FXT__ZERO;
+    c += command->q_e[1] * FXT__ZERO;
+    d += command->q_e[2] * FXT__ZERO;
+    a += command->q_e[3] * FXT__ZERO;
+    b += command->e_omega[0] * FXT__ZERO;
+    c += command->e_omega[1] * FXT__ZERO;
+    d += command->e_omega[2] * FXT__ZERO;
     return (a + b) + (c + d);
 }
 
@@ -2302,9 +2295,12 @@ static int fxt__params_rule(const fxt_quav_params *params)
 /* the index (in the packed parameter vector) of the member each rule names */
 static const int fxt__params_rule_member[FXT__ATLEAST1(31)] = {0, 1, 3, 4, 7, 2, 6, 10, 10, 10, 10, 11, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 30};
 
+/* fxt_quav_params has no padding: member k (fxt_quav_params_pack order) is the k-th fxt_real of its bytes */
+typedef char fxt__check_params_layout[sizeof(fxt_quav_params) == FXT_QUAV_PARAMS_N * sizeof(fxt_real) ? 1 : -1];
+
 int fxt_quav_params_check(const fxt_quav_params *params, int *member, int *rule)
 {
-    fxt_real p[FXT_QUAV_PARAMS_N];
+    fxt_real v;
     int i, r;
     if (member != NULL) {
         *member = -1;
@@ -2315,9 +2311,10 @@ int fxt_quav_params_check(const fxt_quav_params *params, int *member, int *rule)
     if (params == NULL) {
         return FXT_ERR_NULL;
     }
-    fxt_quav_params_pack(params, p);
     for (i = 0; i < FXT_QUAV_PARAMS_N; ++i) {
-        if (!fxt__all_finite(&p[i], 1)) {
+        /* member i, read from the struct's bytes (no copy of the struct, no pointer cast) */
+        memcpy(&v, (const unsigned char *)params + (size_t)i * sizeof v, sizeof v);
+        if (!fxt__all_finite(&v, 1)) {
             if (member != NULL) {
                 *member = i;
             }
@@ -2335,6 +2332,71 @@ int fxt_quav_params_check(const fxt_quav_params *params, int *member, int *rule)
         *rule = r;
     }
     return FXT_ERR_PARAMS;
+}
+
+/* ------------------------------------------------------------------ record of checked parameters
+ * fxt_quav_step checks params in full (fxt_quav_params_check) only when they differ from the record in
+ * the state (state->checked_params, the parameters of the last call that checked them, with
+ * state->checked_params_valid = 1): compared bit for bit, so that any edit, even of the last bit, is
+ * checked before the kernel runs, and equal bits are parameters that passed the check. */
+typedef uint64_t fxt__bits; /* the bits of one fxt_real */
+typedef char fxt__check_record_layout[(sizeof(fxt__bits) == sizeof(fxt_real) &&
+                                       sizeof(((fxt_quav_state *)0)->checked_params) == sizeof(fxt_quav_params)) ? 1 : -1];
+
+static fxt__bits fxt__bits_of(const fxt_real *x)
+{
+    fxt__bits b;
+    memcpy(&b, x, sizeof b);
+    return b;
+}
+
+/* 1 when state records exactly these parameters, every bit of every member, else 0 */
+static int fxt__params_recorded(const fxt_quav_params *params, const fxt_quav_state *state)
+{
+    fxt__bits d;
+    if (!(state->checked_params_valid == (fxt_real)1)) {
+        return 0;
+    }
+    d = fxt__bits_of(&params->mass) ^ fxt__bits_of(&state->checked_params[0]);
+    d |= fxt__bits_of(&params->gravity) ^ fxt__bits_of(&state->checked_params[1]);
+    d |= fxt__bits_of(&params->inertia[0]) ^ fxt__bits_of(&state->checked_params[2]);
+    d |= fxt__bits_of(&params->inertia[1]) ^ fxt__bits_of(&state->checked_params[3]);
+    d |= fxt__bits_of(&params->inertia[2]) ^ fxt__bits_of(&state->checked_params[4]);
+    d |= fxt__bits_of(&params->inertia[3]) ^ fxt__bits_of(&state->checked_params[5]);
+    d |= fxt__bits_of(&params->inertia[4]) ^ fxt__bits_of(&state->checked_params[6]);
+    d |= fxt__bits_of(&params->inertia[5]) ^ fxt__bits_of(&state->checked_params[7]);
+    d |= fxt__bits_of(&params->inertia[6]) ^ fxt__bits_of(&state->checked_params[8]);
+    d |= fxt__bits_of(&params->inertia[7]) ^ fxt__bits_of(&state->checked_params[9]);
+    d |= fxt__bits_of(&params->inertia[8]) ^ fxt__bits_of(&state->checked_params[10]);
+    d |= fxt__bits_of(&params->lambda_x1) ^ fxt__bits_of(&state->checked_params[11]);
+    d |= fxt__bits_of(&params->lambda_s) ^ fxt__bits_of(&state->checked_params[12]);
+    d |= fxt__bits_of(&params->k_s1) ^ fxt__bits_of(&state->checked_params[13]);
+    d |= fxt__bits_of(&params->K_s[0]) ^ fxt__bits_of(&state->checked_params[14]);
+    d |= fxt__bits_of(&params->K_s[1]) ^ fxt__bits_of(&state->checked_params[15]);
+    d |= fxt__bits_of(&params->K_s[2]) ^ fxt__bits_of(&state->checked_params[16]);
+    d |= fxt__bits_of(&params->beta_m) ^ fxt__bits_of(&state->checked_params[17]);
+    d |= fxt__bits_of(&params->beta_M) ^ fxt__bits_of(&state->checked_params[18]);
+    d |= fxt__bits_of(&params->lambda_beta) ^ fxt__bits_of(&state->checked_params[19]);
+    d |= fxt__bits_of(&params->lambda_omega) ^ fxt__bits_of(&state->checked_params[20]);
+    d |= fxt__bits_of(&params->k_eps) ^ fxt__bits_of(&state->checked_params[21]);
+    d |= fxt__bits_of(&params->gamma) ^ fxt__bits_of(&state->checked_params[22]);
+    d |= fxt__bits_of(&params->K0[0]) ^ fxt__bits_of(&state->checked_params[23]);
+    d |= fxt__bits_of(&params->K0[1]) ^ fxt__bits_of(&state->checked_params[24]);
+    d |= fxt__bits_of(&params->K0[2]) ^ fxt__bits_of(&state->checked_params[25]);
+    d |= fxt__bits_of(&params->diff_L) ^ fxt__bits_of(&state->checked_params[26]);
+    d |= fxt__bits_of(&params->diff_lambda0) ^ fxt__bits_of(&state->checked_params[27]);
+    d |= fxt__bits_of(&params->diff_lambda1) ^ fxt__bits_of(&state->checked_params[28]);
+    d |= fxt__bits_of(&params->diff_velocity_aided) ^ fxt__bits_of(&state->checked_params[29]);
+    d |= fxt__bits_of(&params->omega_d_dot_cutoff) ^ fxt__bits_of(&state->checked_params[30]);
+    return d == 0;
+}
+
+/* record params, which have just passed fxt_quav_params_check, in state (fxt_quav_params has no padding,
+ * fxt__check_params_layout: member k of params, in fxt_quav_params_pack order, is checked_params[k]) */
+static void fxt__params_record(const fxt_quav_params *params, fxt_quav_state *state)
+{
+    memcpy(state->checked_params, params, sizeof state->checked_params);
+    state->checked_params_valid = (fxt_real)1;
 }
 
 void fxt_quav_params_default(fxt_quav_params *params)
@@ -2396,19 +2458,18 @@ void fxt_quav_safe_command(const fxt_quav_params *params, fxt_quav_command *comm
 
 int fxt_quav_reset(const fxt_quav_params *params, fxt_quav_state *state)
 {
-    fxt_quav_state next; /* every member is written by the kernel */
+    fxt__next_state next; /* every member is written by the kernel */
     const fxt_real *arg[FXT__ATLEAST1(fxt_quav_reset_core_kernel_SZ_ARG)];
     fxt_real *res[FXT__ATLEAST1(fxt_quav_reset_core_kernel_SZ_RES)];
     fxt_int iw[FXT__ATLEAST1(fxt_quav_reset_core_kernel_SZ_IW)];
     fxt_real w[FXT__ATLEAST1(fxt_quav_reset_core_kernel_SZ_W)];
+    int check;
     if (params == NULL || state == NULL) {
         return FXT_ERR_NULL;
     }
-    if (!(fxt__params_nan(params) == FXT__ZERO)) {
-        return FXT_ERR_NONFINITE;
-    }
-    if (fxt__params_rule(params) >= 0) {
-        return FXT_ERR_PARAMS;
+    check = fxt_quav_params_check(params, NULL, NULL); /* FXT_ERR_NONFINITE, FXT_ERR_PARAMS */
+    if (check != FXT_OK) {
+        return check;
     }
     arg[0] = &params->gravity;
     res[0] = &next.t;
@@ -2424,10 +2485,30 @@ int fxt_quav_reset(const fxt_quav_params *params, fxt_quav_state *state)
     if (fxt_quav_reset_core_kernel(arg, res, iw, w, 0) != 0) {
         return FXT_ERR_KERNEL;
     }
-    if (!(fxt__state_nan(&next) == FXT__ZERO)) {
-        return FXT_ERR_NONFINITE_OUTPUT;
-    }
-    *state = next;
+    state->t = next.t;
+    state->u_f[0] = next.u_f[0];
+    state->u_f[1] = next.u_f[1];
+    state->u_f[2] = next.u_f[2];
+    state->z0[0] = next.z0[0];
+    state->z0[1] = next.z0[1];
+    state->z0[2] = next.z0[2];
+    state->z1[0] = next.z1[0];
+    state->z1[1] = next.z1[1];
+    state->z1[2] = next.z1[2];
+    state->omega_d_prev[0] = next.omega_d_prev[0];
+    state->omega_d_prev[1] = next.omega_d_prev[1];
+    state->omega_d_prev[2] = next.omega_d_prev[2];
+    state->omega_d_dot[0] = next.omega_d_dot[0];
+    state->omega_d_dot[1] = next.omega_d_dot[1];
+    state->omega_d_dot[2] = next.omega_d_dot[2];
+    state->t_lo = next.t_lo;
+    state->cache_key[0] = next.cache_key[0];
+    state->cache_key[1] = next.cache_key[1];
+    state->cache_key[2] = next.cache_key[2];
+    state->cache[0] = next.cache[0];
+    state->cache[1] = next.cache[1];
+    state->initialized = next.initialized;
+    fxt__params_record(params, state);
     return FXT_OK;
 }
 
@@ -2445,8 +2526,9 @@ int fxt_quav_step(const fxt_quav_params *params, fxt_quav_state *state, const fx
 {
     /* The kernel reads the members of the structs and writes the members of next and *command through
      * pointers (standard C: no copies into arrays, no struct-as-array casts); *state is assigned only
-     * when every output is finite. */
-    fxt_quav_state next; /* every member is written by the kernel */
+     * when every output is finite.  params are checked in full only when they differ from the
+     * state's record of the last checked ones (bit for bit), else the comparison is the check. */
+    fxt__next_state next; /* every member is written by the kernel */
     const fxt_real *arg[FXT__ATLEAST1(fxt_quav_step_core_kernel_SZ_ARG)];
     fxt_real *res[FXT__ATLEAST1(fxt_quav_step_core_kernel_SZ_RES)];
     fxt_int iw[FXT__ATLEAST1(fxt_quav_step_core_kernel_SZ_IW)];
@@ -2458,6 +2540,7 @@ int fxt_quav_step(const fxt_quav_params *params, fxt_quav_state *state, const fx
     fxt_int ciw[FXT__ATLEAST1(fxt_quav_step_constants_kernel_SZ_IW)];
     fxt_real cw[FXT__ATLEAST1(fxt_quav_step_constants_kernel_SZ_W)];
     int status = FXT_OK;
+    int recorded, check;
 
     if (command == NULL) {
         return FXT_ERR_NULL;
@@ -2466,12 +2549,14 @@ int fxt_quav_step(const fxt_quav_params *params, fxt_quav_state *state, const fx
         fxt_quav_safe_command(params, command);
         return FXT_ERR_NULL;
     }
-    if (!(fxt__params_nan(params) + fxt__state_nan(state) + fxt__setpoint_nan(setpoint) +
-          fxt__measurement_nan(meas) + dt * FXT__ZERO == FXT__ZERO)) {
+    recorded = fxt__params_recorded(params, state);
+    check = recorded ? FXT_OK : fxt_quav_params_check(params, NULL, NULL);
+    if (check == FXT_ERR_NONFINITE || !(fxt__state_nan(state) + fxt__setpoint_nan(setpoint) +
+                                        fxt__measurement_nan(meas) + dt * FXT__ZERO == FXT__ZERO)) {
         status = FXT_ERR_NONFINITE;
     } else if (!(dt > FXT__ZERO)) {
         status = FXT_ERR_DT;
-    } else if (fxt__params_rule(params) >= 0) {
+    } else if (check != FXT_OK) {
         status = FXT_ERR_PARAMS;
     } else {
         /* cached constants: valid when state->cache_key holds this dt and these parameters exactly,
@@ -2553,7 +2638,7 @@ int fxt_quav_step(const fxt_quav_params *params, fxt_quav_state *state, const fx
         res[19] = command->omega_d;
         if (fxt_quav_step_core_kernel(arg, res, iw, w, 0) != 0) {
             status = FXT_ERR_KERNEL;
-        } else if (!(fxt__state_nan(&next) + fxt__command_nan(command) == FXT__ZERO)) {
+        } else if (!(fxt__step_output_nan(&next, command) == FXT__ZERO)) {
             status = FXT_ERR_NONFINITE_OUTPUT;
         }
     }
@@ -2561,7 +2646,32 @@ int fxt_quav_step(const fxt_quav_params *params, fxt_quav_state *state, const fx
         fxt_quav_safe_command(params, command);
         return status;
     }
-    *state = next;
+    state->t = next.t;
+    state->u_f[0] = next.u_f[0];
+    state->u_f[1] = next.u_f[1];
+    state->u_f[2] = next.u_f[2];
+    state->z0[0] = next.z0[0];
+    state->z0[1] = next.z0[1];
+    state->z0[2] = next.z0[2];
+    state->z1[0] = next.z1[0];
+    state->z1[1] = next.z1[1];
+    state->z1[2] = next.z1[2];
+    state->omega_d_prev[0] = next.omega_d_prev[0];
+    state->omega_d_prev[1] = next.omega_d_prev[1];
+    state->omega_d_prev[2] = next.omega_d_prev[2];
+    state->omega_d_dot[0] = next.omega_d_dot[0];
+    state->omega_d_dot[1] = next.omega_d_dot[1];
+    state->omega_d_dot[2] = next.omega_d_dot[2];
+    state->t_lo = next.t_lo;
+    state->cache_key[0] = next.cache_key[0];
+    state->cache_key[1] = next.cache_key[1];
+    state->cache_key[2] = next.cache_key[2];
+    state->cache[0] = next.cache[0];
+    state->cache[1] = next.cache[1];
+    state->initialized = next.initialized;
+    if (!recorded) {
+        fxt__params_record(params, state);
+    }
     return FXT_OK;
 }
 

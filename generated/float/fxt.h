@@ -44,7 +44,7 @@ extern "C" {
 #define FXT_SCENARIO "paper_section4"          /**< scenario the defaults of fxt_quav_params_default come from */
 #define FXT_SCENARIO_paper_section4 1
 #define FXT_LAW "derived"                    /**< position law built into fxt_quav_step */
-#define FXT_SOURCE_SHA256 "2562adda8e88d927c69a7ddb1c4633282a5bb05a7a607f481b02e396d6aa2239" /**< sha256 of the fxtsym sources (see manifest.json) */
+#define FXT_SOURCE_SHA256 "647c57dd2d62a90b0e0bf9960b025b0048ace04698d31ba41ffb79ee6e544591" /**< sha256 of the fxtsym sources (see manifest.json) */
 #define FXT_QUAV_CONTROL_RATE_HZ 1.0e+03F /**< the scenario's control rate; dt = 1/rate (s) */
 
 /* ------------------------------------------------------------------ status codes */
@@ -67,7 +67,9 @@ extern "C" {
 /* ------------------------------------------------------------------ structs
  * Every member is fxt_real; the order is fxtsym.quadrotor.controller.LAYOUT, and
  * fxt_quav_<kind>_pack/unpack convert to and from flat vectors in that order.  The C API needs no
- * such copy: its kernels read and write the members through pointers. */
+ * such copy: its kernels read and write the members through pointers.  fxt_quav_state ends with
+ * the record of checked parameters (checked_params, checked_params_valid), which is not part of
+ * the vector layout (see fxt_quav_step). */
 /** Controller parameters (gains and vehicle constants). (31 values) */
 typedef struct {
     fxt_real mass;                /* kg */
@@ -91,7 +93,7 @@ typedef struct {
     fxt_real omega_d_dot_cutoff;  /* rad/s */
 } fxt_quav_params;
 
-/** Controller state, owned by the caller, advanced by fxt_quav_step. (23 values) */
+/** Controller state, owned by the caller, advanced by fxt_quav_step. (23 values in the vector layout) */
 typedef struct {
     fxt_real t;                   /* s */
     fxt_real u_f[3];              /* m/s^2 */
@@ -103,6 +105,13 @@ typedef struct {
     fxt_real cache_key[3];        /* dt (s) and the parameters the cached constants were computed for (see CONSTANT_KEYS) */
     fxt_real cache[2];            /* constants of the parameters and dt: 1 - exp(-omega_d_dot_cutoff dt), exp(-gamma dt) */
     fxt_real initialized;         /* 0 after reset, 1 after the first step */
+    /* Not part of the vector layout (not in pack/unpack or the .casadi Functions): the parameters of
+     * the last call that checked them (fxt_quav_reset, fxt_quav_step), bit for bit, in
+     * fxt_quav_params_pack order, valid when checked_params_valid is 1.  fxt_quav_step checks params in full
+     * only when they differ from this record.  Written by reset and step, cleared by
+     * fxt_quav_state_unpack; do not write into them. */
+    fxt_real checked_params[FXT_QUAV_PARAMS_N];
+    fxt_real checked_params_valid;
 } fxt_quav_state;
 
 /** Reference (desired trajectory) at the current step, inertial frame. (11 values) */
@@ -146,9 +155,9 @@ void fxt_quav_params_default(fxt_quav_params *params);
 int fxt_quav_init(fxt_quav_params *params, fxt_quav_state *state);
 
 /** Reset the controller state (time since reset t = 0, filter at hover, differentiator
- *  restarted on the next step, the cache of constants empty: computed on the next step).  Returns
- *  FXT_OK; FXT_ERR_NULL; FXT_ERR_NONFINITE if a parameter is NaN/Inf, FXT_ERR_PARAMS if params break a
- *  rule of fxt_quav_params_check (the state is then left unchanged). */
+ *  restarted on the next step, the cache of constants empty: computed on the next step) and record
+ *  params as checked.  Returns FXT_OK; FXT_ERR_NULL; FXT_ERR_NONFINITE if a parameter is NaN/Inf,
+ *  FXT_ERR_PARAMS if params break a rule of fxt_quav_params_check (the state is then left unchanged). */
 int fxt_quav_reset(const fxt_quav_params *params, fxt_quav_state *state);
 
 /** One control step: read setpoint and measurement, advance state by dt seconds and write
@@ -163,6 +172,11 @@ int fxt_quav_reset(const fxt_quav_params *params, fxt_quav_state *state);
  *    FXT_ERR_PARAMS               params break a rule of fxt_quav_params_check (checked every step);
  *    FXT_ERR_NONFINITE_OUTPUT     safety net: the kernel overflowed (only with unphysical params);
  *    FXT_ERR_KERNEL               internal safety net (does not happen).
+ *  params are checked on every call: compared bit for bit with the state's record of the last
+ *  parameters that passed the check (state->checked_params, written by fxt_quav_reset and by a step
+ *  that checked them), and checked in full (fxt_quav_params_check) when any bit differs, so that
+ *  parameters edited at run time are checked before the kernel uses them.  A state that has no
+ *  record (zero-initialised, or from fxt_quav_state_unpack) has its parameters checked in full.
  *  On any nonzero status the state is NOT modified and *command holds the SAFE COMMAND:
  *    thrust = mass * gravity (hover thrust) if params is not NULL and mass, gravity
  *    are finite and > 0, else 0; every other member (torque and all diagnostics) = 0.

@@ -7,10 +7,13 @@ Properties of the C API, for every input (NaN, +-Inf, subnormals, huge values, n
     record's precision);
   * the command is always finite; on a nonzero status the state is unchanged and the command is
     the safe command (hover thrust mass*gravity if finite and positive, else 0; everything else 0);
-  * inside the physical envelope (see envelope()) the status is FXT_OK with finite outputs.
+  * inside the physical envelope (see envelope()) the status is FXT_OK with finite outputs;
+  * on FXT_OK, every output the C does not check (the manifest's ``output_checks``: those the interval analysis
+    of fxtsym.codegen.ranges bounds) lies within the bounds the analysis gives.
 """
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -32,9 +35,26 @@ SETTINGS = settings(max_examples=250, deadline=None, database=None, derandomize=
 def asan_drivers(gen_dir, tmp_path_factory):  # noqa: F811
     d = tmp_path_factory.mktemp("asan")
     drivers = {p: B.Driver(B.compile_host(gen_dir, p, d / f"asan_{p}", sanitize=True), p) for p in ("double", "float")}
+    for p, drv in drivers.items():
+        drv.bounds = _bounds(gen_dir, p)
     yield drivers
     for drv in drivers.values():
         drv.close()     # raises if a sanitizer made the driver exit nonzero
+
+
+def _bounds(gen, prec):
+    """[(index in the driver's output: next state then command, lo, hi)] of the step outputs the C does not
+    check, from the manifest (the interval analysis' bounds)."""
+    man = json.loads((gen / "manifest.json").read_text())
+    art = next(a for a in man["artifacts"] if a["path"] == f"{prec}/fxt.c")
+    base = {"state": 0, "command": SZ["state"]}
+    out = []
+    for label, (lo, hi) in art["output_checks"]["step"]["bounded"].items():
+        kind, member = label.split(".", 1)
+        name, idx = member[:-1].split("[")
+        out.append((base[kind] + field_slices(kind)[name].start + int(idx), lo, hi))
+    assert out
+    return out
 
 
 def fl(lo, hi, width):
@@ -88,6 +108,8 @@ def check_record(drv, v, prec):
     assert all(math.isfinite(c) for c in cmd), (st_, cmd)
     if st_ == 0:
         assert expect == 0 and all(math.isfinite(x) for x in out[:SZ["state"]])
+        outside = [(i, out[i], lo, hi) for i, lo, hi in drv.bounds if not lo <= out[i] <= hi]
+        assert not outside, outside
         return st_
     # a nonzero status: 2/3 as expected, or 6 (the kernel's NaN safety net) -- which finite inputs
     # reach only through unphysical parameters (e.g. a mass of 1e300: the thrust overflows)
@@ -189,4 +211,5 @@ def test_kernel_finite_inputs_never_give_nan(asan_drivers, prec):
         status, out = asan_drivers[prec].call(6, v)
         if status != 0 or not all(math.isfinite(c) for c in out):
             bad.append((t, scale, dt, status))
+        bad += [(t, scale, dt, i, out[i]) for i, lo, hi in asan_drivers[prec].bounds if not lo <= out[i] <= hi]
     assert not bad, bad

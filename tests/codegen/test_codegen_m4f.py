@@ -120,7 +120,8 @@ def test_bench_script_runs(gen_dir, tmp_path):  # noqa: F811
     assert fig["host_double_ns"] > 0 and fig["m4f_text_bytes"] > 0
     split = fig["m4f_instructions_split"]
     assert abs(sum(split.values()) - fig["m4f_instructions"]) <= 1
-    assert split["kernel_and_wrapper"] > 1000 and split["checks_and_copies"] > 0 and split["libm"] > 0
+    # (since h14c the finiteness checks and the state store are inlined into fxt_quav_step: no calls left)
+    assert split["kernel_and_wrapper"] > 1000 and split["checks_and_copies"] >= 0 and split["libm"] > 0
     # the calls counted in the C source: expf, logf, sinf and cosf are in every version of the step
     assert all(fig["calls"].get(n, 0) >= 1 for n in ("expf", "logf", "sinf", "cosf")), fig["calls"]
     if git.returncode == 0:

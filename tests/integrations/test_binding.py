@@ -227,6 +227,113 @@ def test_c_check_decides_as_the_rule_data(prec, ctl, ctl_float):
     assert None in seen and len(seen) > 10                        # both outcomes and many different rules
 
 
+def _record(c):
+    """(record of checked parameters, its flag) that the C keeps in the state after the layout's members."""
+    lay = c._layouts["state"]
+    mem = np.frombuffer(c.state._buf, dtype=c._dtype, count=lay.c_size)
+    (o, n), (ov, _) = lay.internal["checked_params"], lay.internal["checked_params_valid"]
+    return mem[o:o + n].copy(), float(mem[ov])
+
+
+@pytest.mark.parametrize("prec", ["double", "float"])
+def test_params_edited_between_steps_are_checked_on_every_step(prec, ctl, ctl_float):
+    """Parameters edited at run time, between steps of one flight (no reset): every step decides as the
+    rule data evaluated in Python (NaN/Inf -> NONFINITE, a broken rule -> PARAMS, with the state unchanged
+    and the safe command), however small the edit: one bit across a rule's boundary is caught.  The state's
+    record of checked parameters holds, bit for bit, the last parameters a step or reset accepted."""
+    c = ctl if prec == "double" else ctl_float
+    fields = list(c._layouts["params"].fields)
+    rules = R.for_layout(fields)
+    off = c._layouts["params"].members
+    dt = np.float32 if prec == "float" else np.float64
+    P0 = c.params.array.astype(float).copy()
+    m = c.new("meas").update(q=[1, 0, 0, 0], p=[0.1, -0.1, 0.05])
+    rng = np.random.default_rng(3)
+    seen = []
+    try:
+        c.reset()
+        rec, valid = _record(c)
+        assert valid == 1.0 and np.array_equal(rec.view(np.uint8), c.params.array.view(np.uint8))
+        accepted = c.params.array.copy()
+        lam = off["lambda_x1"][0]
+        for k in range(400):
+            p = accepted.astype(float).copy()
+            kind = k % 8
+            if kind == 0:       # lambda_x1 at the end of the proven window, then one bit beyond it
+                p[lam] = float(dt(R.LAMBDA_PHI_MAX))
+                if k % 16 == 8:
+                    p[lam] = float(np.nextafter(dt(p[lam]), dt(np.inf)))
+            elif kind == 1:     # a small edit across the boundary: 8.1344 -> 8.13441
+                p[lam] = 8.13441 if k % 16 == 9 else 8.1344
+            elif kind == 2:     # NaN or +-Inf in any member
+                p[rng.integers(P0.size)] = rng.choice([np.nan, np.inf, -np.inf])
+            elif kind == 3:     # a sign flipped (mass, a gain, an inertia entry, ...)
+                p[rng.integers(P0.size)] *= -1
+            elif kind == 4:     # the inertia slightly asymmetric, or its triangle inequality broken
+                j = off["inertia"][0]
+                p[j + 1] += P0[j] * (1e-8 if k % 16 == 4 else 5e-10)
+                p[j + 3] = P0[j + 3]
+            elif kind == 5:     # the smallest change of one member (the last bit)
+                i = rng.integers(P0.size)
+                p[i] = float(np.nextafter(dt(p[i]), dt(np.inf)))
+            else:               # back to the defaults, or nearby valid gains
+                p = P0 * np.exp(rng.normal(0, 0.02, P0.size)) if kind == 6 else P0.copy()
+                p[off["diff_velocity_aided"][0]] = P0[off["diff_velocity_aided"][0]]
+                j = off["inertia"][0]
+                p[j:j + 9] = P0[j:j + 9]
+            c.params.array[:] = p
+            p = c.params.array.astype(float)             # as the C holds it (float: rounded)
+            if not np.all(np.isfinite(p)):
+                want = Status.NONFINITE
+            else:
+                want = Status.OK if R.first_broken(rules, R.values_of(fields, p), prec) is None else Status.PARAMS
+            state_before = c.state.array.copy()
+            rec_before = _record(c)
+            got = c.step_status(c.setpoint, m, 1e-3)
+            assert got is want, (k, kind, got, want)
+            if k % 16 in (8, 9, 4):     # one bit beyond 8.1344, 8.13441, an asymmetric inertia: refused
+                assert want is Status.PARAMS, k
+            seen.append(got)
+            rec, valid = _record(c)
+            if got is Status.OK:
+                assert valid == 1.0 and np.array_equal(rec.view(np.uint8), c.params.array.view(np.uint8)), k
+                accepted = c.params.array.copy()
+            else:
+                assert np.array_equal(c.state.array, state_before, equal_nan=True), k
+                assert np.array_equal(rec.view(np.uint8), rec_before[0].view(np.uint8)) and valid == rec_before[1]
+                assert c.command.thrust == pytest.approx(c.params.mass * c.params.gravity) or \
+                    not (np.isfinite(c.params.mass) and np.isfinite(c.params.gravity) and c.params.mass > 0
+                         and c.params.gravity > 0)
+                assert np.all(c.command.torque == 0)
+        assert {Status.OK, Status.PARAMS, Status.NONFINITE} <= set(seen)
+        assert sum(s is Status.PARAMS for s in seen) > 30 and sum(s is Status.OK for s in seen) > 100
+    finally:
+        c.default_params()
+        c.reset()
+
+
+def test_a_state_without_a_record_checks_the_parameters(ctl):
+    """A zero-initialised state (no record: flag 0) with all-zero parameters -- equal to the zero record bit
+    for bit -- is refused by the rules (PARAMS), not run; so is a state from fxt_quav_state_unpack."""
+    import ctypes
+    p, x, u = ctl.new("params"), ctl.new("state"), ctl.new("command")
+    m = ctl.new("meas").update(q=[1, 0, 0, 0])
+    assert np.all(p.array == 0) and np.all(np.frombuffer(x._buf, dtype=np.float64) == 0)
+    st = ctl._step(p._ptr, x._ptr, ctl.setpoint._ptr, m._ptr, ctypes.c_double(1e-3), u._ptr)
+    assert st == Status.PARAMS and np.all(np.frombuffer(x._buf, dtype=np.float64) == 0)
+    # a record equal to the parameters bit for bit counts only with its flag set (reset and step set it)
+    lay = ctl._layouts["state"]
+    o, n = lay.internal["checked_params"]
+    ov = lay.internal["checked_params_valid"][0]
+    mem = np.frombuffer(x._buf, dtype=np.float64)
+    p.mass = -1.0
+    mem[o:o + n] = p.array
+    for flag in (0.0, 2.0, np.nan):
+        mem[ov] = flag
+        st = ctl._step(p._ptr, x._ptr, ctl.setpoint._ptr, m._ptr, ctypes.c_double(1e-3), u._ptr)
+        assert st == Status.PARAMS, flag
+
+
 def test_inertia_rules_agree_with_eigenvalues(ctl):
     """Independent reference: a symmetric matrix is refused iff it is not positive definite or its principal
     moments (NumPy eigenvalues) break l_i <= 1.02 (l_j + l_k); away from the boundary."""
