@@ -95,7 +95,7 @@ def main(argv=None) -> int:
     ap.add_argument("--sources", default=None, help="a fxtsym checkout whose sources the folder must match")
     ap.add_argument("--compile", action="store_true", help="also compile both precisions with gcc")
     a = ap.parse_args(argv)
-    rows = check(Path(a.folder), Path(a.sources) if a.sources else None, a.compile)
+    rows = check(Path(a.folder).resolve(), Path(a.sources).resolve() if a.sources else None, a.compile)
     for ok, line in rows:
         print(f"{'ok  ' if ok else 'FAIL'} {line}")
     return 0 if all(ok for ok, _ in rows) else 1

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from conftest import REPO
+from conftest import REPO, require_tool
 from fxtsym.verify.certificate import certify_phi
 
 CHECK_CERT = REPO / "verify" / "check_certificate.py"
@@ -64,3 +64,21 @@ def test_check_generated_names_a_changed_byte_and_an_unlisted_file(tmp_path):
     r, _ = _run(CHECK_GEN, gen)
     assert r.returncode == 1
     assert "float/fxt_kernels.c" in r.stdout and "double/stray.c" in r.stdout
+
+
+def test_check_generated_compiles_a_folder_given_by_a_relative_path(tmp_path):
+    """--compile with a relative folder (gcc runs in a temporary folder: the paths must not be relative to it);
+    a C error planted in a kernel is then reported as a compile failure of that precision only."""
+    require_tool("gcc", "gcc")
+    gen = tmp_path / "generated"
+    shutil.copytree(REPO / "generated", gen)
+    r = subprocess.run([sys.executable, str(CHECK_GEN), "generated", "--compile"], cwd=tmp_path,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout
+    assert "ok   double: gcc" in r.stdout and "ok   float: gcc" in r.stdout
+    with (gen / "float" / "fxt_kernels.c").open("a") as f:
+        f.write("\nint fxt__planted(void) { int unused; return 0; }\n")
+    r = subprocess.run([sys.executable, str(CHECK_GEN), "generated", "--compile"], cwd=tmp_path,
+                       capture_output=True, text=True)
+    assert r.returncode == 1
+    assert "ok   double: gcc" in r.stdout and "FAIL float: gcc" in r.stdout and "unused" in r.stdout
