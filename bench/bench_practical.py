@@ -87,11 +87,11 @@ def tracking(prac, art_p, paper, art_q, paper4, art_4):
     m4 = _fly(paper4, art_4)
     rows = [("practical variant", mp), ("paper's law, same airframe", mq),
             ("paper's law, paper scenario (1 kHz, ideal actuation)", m4)]
-    print("| controller | diverged | 5 cm after (s) | RMS e_p after 3 s (m) | rotor saturation | peak rotor "
+    print("| controller | stopped by the divergence guard | converged | 5 cm after (s) | RMS e_p after 3 s (m) | rotor saturation | peak rotor "
           "thrust (N) | thrust TV (N/s) | peak torque (N m) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, m in rows:
-        print(f"| {name} | {_f(m['diverged'])} | {_f(m['t_track_5cm'])} | {_f(m['ep_rms_after_3s'])} | "
+        print(f"| {name} | {_f(m['diverged'])} | {_verdict(m)} | {_f(m['t_track_5cm'])} | {_f(m['ep_rms_after_3s'])} | "
               f"{_f(m['rotor_saturation_fraction'])} | {_f(m['peak_rotor_thrust'])} | {_f(m['thrust_tv_per_s'])} | "
               f"{_f(m['peak_torque'])} |")
     ratio = m4["thrust_tv_per_s"] / mp["thrust_tv_per_s"]
