@@ -56,7 +56,10 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-DESELECT = ["tests/codegen/test_codegen_generate.py::test_generating_in_two_processes_is_byte_identical"]
+#: deselected in every run (see the docstring): the two-process generation runs with a clean environment (the
+#: unmutated code); the benchmark script's run asks git for its baseline, and the copy is not a checkout
+DESELECT = ["tests/codegen/test_codegen_generate.py::test_generating_in_two_processes_is_byte_identical",
+            "tests/codegen/test_codegen_m4f.py::test_bench_script_runs"]
 #: test folders not run against mutants: the campaign tests fly through `fxtsym campaign` in subprocesses
 #: started in a temporary working folder (and Dask workers), where mutmut's trampolines cannot find the
 #: [tool.mutmut] configuration; the flights they check are the simulator's, which tests/sim covers in-process
