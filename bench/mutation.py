@@ -101,6 +101,31 @@ EQUIVALENT: dict[tuple[str, str, str, str], str] = {
     ("fxtsym/verify/checker.py", "_chk_dpsi", "t = arb_series([A, 1], prec=2)", "t = arb_series([A, 1], prec=None)"):
         "prec is the series length: with the default length more Taylor terms are carried, the coefficient of order "
         "1 (the enclosure of psi') is the same",
+    ("fxtsym/verify/certificate.py", "_grid",
+     "small = [mp.power(10, -mp.mpf(j) / 25) for j in range(300, 58, -1)]   # [1e-12, 0.0048]",
+     "small = [mp.power(10, -mp.mpf(j) / 25) for j in range(300, 58, -2)]   # [1e-12, 0.0048]"):
+        "the grid only brackets the local minima, which are then the roots of phi' found in the bracket: with every "
+        "second point of [1e-12, 0.0048] the same roots are found (phi_min equal to the last bit for lambda = 1.9, "
+        "2, 3, 5, 8, 1e3, 1e6, 1e9, 1e12, where the dip moves through that part of the grid)",
+    ("fxtsym/verify/certificate.py", "_phi_min_c", "for i in range(1, len(xs) - 1):", "for i in range(2, len(xs) - 1):"):
+        "grid index 1 (x = 1.096e-12) would be a local minimum only if phi's dip (near 0.3 c^(-1/2)) were there, "
+        "i.e. c ~ 1e23; phi_min refuses c > 1e22 (PHI_MIN_C_MAX), where the dip is at 2.4e-12 or above (index >= 9)",
+    ("fxtsym/verify/certificate.py", "_phi_min_c",
+     "cands.append((1 / mp.tanh(1), mp.mpf(0)))     # x = 0 (a local maximum, never the minimum)",
+     "cands.append((2 / mp.tanh(1), mp.mpf(0)))     # x = 0 (a local maximum, never the minimum)"):
+        "phi(x) = (1 - 2|x|/3)/tanh(1) + o(x), so phi(0) = 1/tanh(1) is a local maximum and a dip below it is on the "
+        "grid for every c <= 1e22 (c > 1/2: phi -> oo; c = 1/2: phi -> 1/tanh 1 from below); the candidate x = 0 "
+        "never wins, and the limit test lim < best does not reach it: any value >= 1/tanh(1) gives the same result",
+    ("fxtsym/verify/checker.py", "_chk_box", "if arb(_chk_p(X, c).lower()) * L / arb(1).tanh() >= arb(phi_lb):",
+     "if arb(_chk_p(X, c).lower()) * L / arb(1).tanh() > arb(phi_lb):"):
+        "differs only when the lower end of the enclosure equals the stated float bound exactly; the box is then "
+        "subdivided and each half (a tighter enclosure) compared again, so the verdict changes only if exact ties "
+        "recur down to the depth limit",
+    ("fxtsym/verify/checker.py", "_chk_tail",
+     "k = 2 * Ra ** 2 - 2 * Ra.sqrt() - arb(2).log() - arb(1.5) * Ra.log() - Ra.log().log()",
+     "k = 2 * Ra ** 2 - 2 * Ra.sqrt() - arb(2).log() - arb(1.5) * Ra.log() + Ra.log().log()"):
+        "the check k(R) > 0 runs only for R >= 2 (checked first), where k and the mutant's k + 2 ln ln R are both "
+        "positive and increasing (k(2) = 3.80, mutant 3.07; d/dR >= 8 - 0.71 - 0.75 - 0.73 > 0): the same verdict",
 }
 #: (module, function) -> why no mutant of it can change fxtsym's behaviour
 EQUIVALENT_FUNCTIONS: dict[tuple[str, str], str] = {

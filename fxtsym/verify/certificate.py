@@ -430,6 +430,8 @@ def _certify(c: arb, lam_repr, c_repr: str, c_mp, R, min_width, max_boxes, prec,
         mn, amin = _phi_min_c(c_mp, 30)
         mn = float(mn)
         amin = None if (amin is None or mp.isinf(amin)) else float(amin)
+        if math.isnan(mn):
+            notes.append(f"min/argmin not computed: c > {PHI_MIN_C_MAX:g}, phi's dip lies below the grid of phi_min")
     return PhiCertificate(
         lam=lam_repr, c=c_repr, positive=positive, status=status, regions=regions,
         min=mn, argmin=amin, counterexample=cex, phi_counterexample_upper=phi_up,
@@ -524,8 +526,15 @@ def _grid():
     return small + lin + geo
 
 
+#: largest c for which the grid of :func:`_phi_min_c` (from 1e-12) holds phi's dip, near 0.3 c^(-1/2)
+PHI_MIN_C_MAX = 1e22
+
+
 def _phi_min_c(c, dps):
-    """Global infimum of phi over R (as mpf) and a minimiser (mpf, or +inf if not attained)."""
+    """Global infimum of phi over R (as mpf) and a minimiser (mpf, or +inf if not attained); (nan, None) when
+    c > PHI_MIN_C_MAX, where the dip of phi lies below the grid (phi_min(1e23) would otherwise be phi(0) > 0)."""
+    if c > PHI_MIN_C_MAX:
+        return mp.nan, None
     with mp.workdps(dps):
         c = mp.mpf(c)
         xs = _grid()
@@ -574,6 +583,9 @@ def phi_min(lam) -> tuple[float, float]:
     lamf = check_lambda(lam)
     with mp.workdps(60):
         c = mp.mpf(lamf) - 1 / mp.tanh(1)
+    if c > PHI_MIN_C_MAX:
+        raise InputError(f"lam={lamf!r}: phi_min is computed for lambda - 1/tanh(1) <= {PHI_MIN_C_MAX:g} only "
+                         f"(its grid starts at 1e-12; phi's dip lies near 0.3 (lambda - 1/tanh(1))^(-1/2))")
     m1, x1 = _phi_min_c(c, 30)
     m2, x2 = _phi_min_c(c, 45)
     with mp.workdps(45):

@@ -76,6 +76,13 @@ def test_callable_plant():
     assert control_law_function(plant).n_out() == 2
 
 
+def test_callable_g_identically_zero_is_refused_at_the_first_grid_point():
+    """A callable g that is 0 everywhere (no sign change on the grid, only zeros): refused with PlantError
+    naming the first grid point (-10, -10), not an IndexError."""
+    with pytest.raises(PlantError, match=r"vanishes near x = \(-10, -10\)"):
+        Plant(f=lambda a, b: -a, g=lambda a, b: 0 * a, name="zero")
+
+
 @pytest.mark.parametrize("g_expr", ["0", "x1", "x2 - 1", "sin(x1)"])
 def test_g_that_vanishes_is_refused(g_expr):
     with pytest.raises(PlantError, match="g"):

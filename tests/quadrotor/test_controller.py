@@ -31,17 +31,27 @@ def test_layout_sizes_and_names():
     assert [k for k, _ in C.LAYOUT["meas"]] == ["p", "v", "q", "omega"]
 
 
-def test_first_step_values():
+@pytest.mark.parametrize("law", ["derived", "paper44"])
+def test_first_step_values(law):
     """The whole first command from the paper scenario's initial state, against the law written out here with
     the 50-digit mpmath tau, phi, h of tests/reference.py.  At t = 0: beta = beta_m, beta' = (beta_M - beta_m)
     lambda_beta; the differentiator starts at z0 = e_p, z1 = 0, so e_p' = e_v; u_f = g e3 and psi_d = 0 give
     R_df = I, and R_b = I, so u = u0 and f = m |u0|; omega_d = (-z'_y, z'_x, 0) with z' = gamma (u0 - g e3)/g
     (the tilt rate of u_f/|u_f| along (40)); q_e = 1, e_omega = s_omega = -omega_d and, with omega_d' = 0 on
-    the first call, torque = M (-K0 tau(s_omega) - k_eps e_omega / 2)."""
+    the first call, torque = M (-K0 tau(s_omega) - k_eps e_omega / 2).  The law is the scenario's [position] law:
+    (20) ("derived": -a_d in f, beta' tau), or (44) as printed ("paper44": no a_d, beta tau), whose step is
+    named quav_step_paper44."""
+    scn = scenario.replace(SCN, position={"law": law})
+    step = C.build_step(scn)
+    assert step.name() == ("quav_step" if law == "derived" else "quav_step_paper44")
+    # the law given as an argument overrides the scenario's
+    step_arg = C.build_step(scenario.replace(SCN, position={"law": "paper44" if law == "derived" else "derived"}), law=law)
+    assert step_arg.name() == step.name()
     x0 = np.array(RESET(P)).ravel()
     y = np.concatenate([SCN.initial.p, SCN.initial.v, SCN.initial.q, SCN.initial.omega])
     sp0 = _setpoint(0.0)
-    xn, cmd = STEP(P, x0, sp0, y, 1e-3)
+    xn, cmd = step(P, x0, sp0, y, 1e-3)
+    np.testing.assert_array_equal(np.array(step_arg(P, x0, sp0, y, 1e-3)[1]), np.array(cmd))
     cmd = C.unpack("command", np.array(cmd).ravel())
     xn = C.unpack("state", np.array(xn).ravel())
     pg, ag, v = SCN.position, SCN.attitude, SCN.vehicle
@@ -54,9 +64,10 @@ def test_first_step_values():
         for i in range(3):
             si = e_v[i] + b * tau_ref(e_p[i], pg.lambda_x1)
             sg = mp.sign(si)
-            f_i = -sp0[6 + i] - (g if i == 2 else 0)
+            f_i = (-sp0[6 + i] if law == "derived" else 0) - (g if i == 2 else 0)
+            bt = bd if law == "derived" else b
             u0.append(-(f_i + pg.K_s[i] * sg * h_ref(si, pg.lambda_s)
-                        + b * phi_ref(e_p[i], pg.lambda_x1) * (e_v[i] + pg.k_s1 * sg) + bd * tau_ref(e_p[i], pg.lambda_x1)))
+                        + b * phi_ref(e_p[i], pg.lambda_x1) * (e_v[i] + pg.k_s1 * sg) + bt * tau_ref(e_p[i], pg.lambda_x1)))
             s.append(si)
         thrust = m * mp.sqrt(sum(u * u for u in u0))
         zdot = [ag.gamma * u0[0] / g, ag.gamma * u0[1] / g]

@@ -194,3 +194,26 @@ def test_P9_saturates_the_reaching_term_of_53():
         else:
             assert 0.5 < abs(v) <= 1.0 and math.copysign(1, v) == math.copysign(1, s)
             assert v == pytest.approx(math.copysign(0.5 + 0.5 * math.tanh((abs(s) - 0.5) / 0.5), s))
+
+
+def test_P9_is_applied_inside_the_attitude_law():
+    """attitude_law with ``reach``: torque = M (-K0 tau(sat(s_omega)) - k_eps e_omega / 2) at q_e = 1, omega_b = 0,
+    omega_d = omega_d' = 0 (so s_omega = e_omega), tau from the 50-digit reference and sat written out; without
+    ``reach`` the paper's -K0 tau(s_omega), more than twice as large at |s_omega| = 5 rad/s."""
+    from reference import tau_ref
+    P = {"attitude_s_linear": 0.5, "attitude_s_margin": 0.5}
+    M = np.diag([0.0820, 0.0845, 0.1377])
+    K0, k_eps, lam = [45.0, 45.0, 45.0], 2.0, 1.3
+    e_w = np.array([5.0, -0.3, 2.0])
+    z3 = ca.DM.zeros(3)
+    outs = {}
+    for name, reach in (("P9", PR.attitude_reach(P)), ("paper", None)):
+        tq, s_w = attitude.attitude_law(ca.DM(M), z3, ca.DM.eye(3), ca.DM([1, 0, 0, 0]), ca.DM(e_w), z3, z3, k_eps, K0,
+                                        lam, reach=reach)
+        outs[name] = (np.array(ca.evalf(tq)).ravel(), np.array(ca.evalf(s_w)).ravel())
+    sat = lambda s: s if abs(s) <= 0.5 else math.copysign(0.5 + 0.5 * math.tanh((abs(s) - 0.5) / 0.5), s)
+    for name, arg in (("P9", [sat(s) for s in e_w]), ("paper", list(e_w))):
+        want = M @ np.array([-K0[i] * float(tau_ref(arg[i], lam)) - 0.5 * k_eps * e_w[i] for i in range(3)])
+        np.testing.assert_allclose(outs[name][0], want, rtol=1e-12)
+        np.testing.assert_allclose(outs[name][1], e_w, rtol=0)
+    assert abs(outs["paper"][0][0]) > 2 * abs(outs["P9"][0][0])

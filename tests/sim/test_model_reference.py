@@ -209,6 +209,13 @@ def test_disturbance_and_reference_functions_match_the_scenario_signals():
     d = np.array(D(0.0)).ravel()
     np.testing.assert_allclose(d[3:6], np.array([0.1 + 0.2 * math.cos(-2), -0.2, 0.0]) / 4.34, rtol=1e-14)
     np.testing.assert_allclose(d[6:9], np.linalg.solve(np.array(M_OFFDIAG), [0.1, -0.3, -0.15]), rtol=1e-12)
+    # the scaled form (campaigns): d1, d2, d3 times the scale, the wind not; called by its input names
+    Ds = SM.disturbance_function(SCN_FULL, scaled=True)
+    assert Ds.name_in() == ["t", "scale"] and Ds.name_out() == ["d"]
+    ds = np.array(Ds(t=0.37, scale=2.5)["d"]).ravel()
+    d37 = np.array(D(0.37)).ravel()
+    np.testing.assert_allclose(ds[:9], 2.5 * d37[:9], rtol=1e-15)
+    np.testing.assert_array_equal(ds[9:], d37[9:])
 
 
 def test_measurement_adds_the_noise_sample():

@@ -312,3 +312,44 @@ def test_admissible_design_range_default_is_six_digits():
     r = C.admissible_design_range()
     lo, hi = r["upper_exclusive_bracket"]
     assert 1e-7 < (hi - lo) / hi <= 1e-6
+
+
+def _golden_min(f, lo, hi, n=120):
+    """Minimum of a unimodal f on [lo, hi] by golden-section search (mpmath)."""
+    g = (mp.sqrt(5) - 1) / 2
+    a, b = mp.mpf(lo), mp.mpf(hi)
+    for _ in range(n):
+        c, d = b - g * (b - a), a + g * (b - a)
+        if f(c) < f(d):
+            b = d
+        else:
+            a = c
+    x = (a + b) / 2
+    return f(x), x
+
+
+@pytest.mark.parametrize("lam", [1e12, 1e22])
+def test_phi_min_for_huge_lambda_finds_the_dip_near_zero(lam):
+    """For large lambda the minimum of phi sits near 0.3 (lambda - 1/tanh 1)^(-1/2) (3e-7, 2.4e-12): phi_min
+    agrees with a golden-section search of the 50-digit reference phi over log x around it."""
+    m, x = C.phi_min(lam)
+    c = lam - 1 / math.tanh(1)
+    with mp.workdps(50):
+        ref_m, ref_u = _golden_min(lambda u: phi_ref(mp.exp(u), lam), mp.log(0.01 / math.sqrt(c)),
+                                   mp.log(3 / math.sqrt(c)))
+    assert m == pytest.approx(float(ref_m), rel=1e-12)
+    assert x == pytest.approx(float(mp.exp(ref_u)), rel=1e-6)
+    assert m < 0
+
+
+def test_phi_min_refuses_a_lambda_whose_dip_is_below_its_grid():
+    """lambda = 1e23: the dip of phi (~ 7e-13) lies below the grid's 1e-12; phi_min used to return phi(0) =
+    1/tanh(1) > 0 there.  It now refuses by name, and the certificate reports no min (with a note)."""
+    from fxtsym.core.errors import InputError
+    with pytest.raises(InputError, match=r"lam=1e\+23: phi_min is computed for lambda - 1/tanh\(1\) <= 1e\+22"):
+        C.phi_min(1e23)
+    with mp.workdps(50):
+        assert phi_ref(7.35e-13, 1e23) < -0.5          # the true minimum is negative there
+    cert = C.certify_phi(1e23)
+    assert not cert.positive and math.isnan(cert.min) and cert.argmin is None
+    assert any("min/argmin not computed" in n for n in cert.notes)

@@ -100,3 +100,16 @@ def test_cli_verify_lambda_1e300_prints_only_proved_claims(tmp_path):
         assert float(num) < 0, num
     assert "4.821336467e-3" not in text
     assert check_certificate(json.loads((out / "phi_certificate.json").read_text()))
+
+
+def test_claim_text_of_each_kind_of_certificate():
+    """The statement for each kind of certificate, as the format specifies it (values taken from the dict only)."""
+    assert claim_text({"positive": True}) == "phi_lambda > 0 on R (proved)"
+    assert claim_text({"positive": False, "counterexample": None}) == "phi_lambda > 0 on R is not decided (inconclusive)"
+    assert claim_text({"positive": False, "counterexample": 0.5, "phi_counterexample_upper_str": "-1.5e-3"}) == \
+        "phi(0.5) <= -1.5e-3 < 0 (proved)"
+    assert claim_text({"positive": False, "counterexample": 0.5, "psi_counterexample_upper": -7e298}) == \
+        ("phi(0.5) < 0 (proved: phi = (p/tanh 1) psi with p > 0, and psi(0.5) <= -7e+298 < 0; |phi(0.5)| is below "
+         "the binary64 range)")
+    assert claim_text({"positive": False, "counterexample": 0.25}) == \
+        "phi(0.25) < 0 (proved: phi = (p/tanh 1) psi with p > 0 and psi(0.25) < 0)"

@@ -255,6 +255,8 @@ def test_the_printed_conditions_and_bounds_are_reported_with_their_statements():
     assert conds[5].detail == f"delta_s = 0.15 + 0.07 = 0.22 (27), mu_s={C.mu(2.4):.6g}"
     assert [b.id for b in bounds] == ["(24)", "(25) T_e1", "(25)", "(25) practical"]
     assert bounds[1].detail.startswith("beta_s=") and "theta_x1 -> " in bounds[1].detail
+    # (24) is reported at the supremum theta_s -> lambda_s tanh(1) (written out here, not from the module)
+    assert bounds[0].detail == f"theta_s -> {2.4 * math.tanh(1.0):.6g}"
     assert bounds[3].statement == "time to |x1| <= 0.01: T_s,max + T_e1 + 2|ln a|/(beta_e mu_x1)"
     assert conds[0].line() == "(16) beta_M > beta_m: 3 > 1 -> held"
     assert bounds[0].as_dict()["value"] == bounds[0].value and C.Bound("x", "y", math.inf).as_dict()["value"] is None
