@@ -76,10 +76,30 @@ def test_callable_plant():
     assert control_law_function(plant).n_out() == 2
 
 
+def test_callable_g_identically_zero_is_refused_at_the_first_grid_point():
+    """A callable g that is 0 everywhere (no sign change on the grid, only zeros): refused with PlantError
+    naming the first grid point (-10, -10), not an IndexError."""
+    with pytest.raises(PlantError, match=r"vanishes near x = \(-10, -10\)"):
+        Plant(f=lambda a, b: -a, g=lambda a, b: 0 * a, name="zero")
+
+
 @pytest.mark.parametrize("g_expr", ["0", "x1", "x2 - 1", "sin(x1)"])
 def test_g_that_vanishes_is_refused(g_expr):
     with pytest.raises(PlantError, match="g"):
         Plant.from_sympy(sp.Integer(0), sp.sympify(g_expr))
+
+
+def test_callable_g_zero_at_a_grid_point_is_named():
+    with pytest.raises(PlantError, match="changes sign or vanishes near x = \\(0, 0\\)"):
+        Plant(f=lambda a, b: a, g=lambda a, b: a * a + b * b, name="z")
+    with pytest.raises(PlantError, match="changes sign or vanishes near x = \\(-10, 2.5\\)"):
+        Plant(f=lambda a, b: a, g=lambda a, b: (b - 2.5) ** 2, name="z")
+
+
+def test_function_names():
+    assert sliding_variable_function().name() == "sliding_variable_14"
+    x1, x2 = sp.symbols("x1 x2", real=True)
+    assert control_law_function(Plant.from_sympy(-x1, 2 + sp.sin(x1), name="demo")).name() == "demo_law_20"
 
 
 def test_g_vanishing_callable_is_refused():
@@ -99,3 +119,80 @@ def test_gains_must_be_positive_finite(field, value):
     kw[field] = value
     with pytest.raises(InputError, match=field):
         SlidingGains(**kw)
+
+
+# ------------------------------------------------------------------------------------------------
+# the plant check g(x) != 0 with g that vanishes between the sample points of a grid
+# ------------------------------------------------------------------------------------------------
+
+X1, X2 = sp.symbols("x1 x2", real=True)
+
+
+@pytest.mark.parametrize("g_expr", [
+    (X1 - sp.Rational(1, 10)) * (X1 - sp.Rational(1, 5)) + X2**2 / 100,    # < 0 on x1 in (0.1, 0.2) near x2 = 0
+    (X2 - sp.Rational(1, 10)) * (X2 - sp.Rational(1, 5)) + X1**2 / 1000,     # the same across x2
+    1 - sp.Rational(11, 10) * sp.exp(-400 * (X1 - sp.Rational(13, 100)) ** 2 - 400 * (X2 - sp.Rational(31, 10)) ** 2),
+])
+def test_sympy_g_crossing_zero_between_grid_points_is_refused(g_expr):
+    # the 81 x 81 grid of [-10, 10]^2 has step 0.25; these g are positive at every grid point
+    grid = np.linspace(-10, 10, 81)
+    f = sp.lambdify((X1, X2), g_expr, "numpy")
+    A, B = np.meshgrid(grid, grid)
+    assert np.all(f(A, B) > 0)
+    with pytest.raises(PlantError, match="changes sign or vanishes near"):
+        Plant.from_sympy(X2, g_expr, name="narrow")
+
+
+def test_callable_g_crossing_zero_between_grid_points_is_refused():
+    grid = np.linspace(-10, 10, 81)
+    assert np.all((grid - 0.1) * (grid - 0.2) > 0)
+    with pytest.raises(PlantError, match="changes sign or vanishes near x = \\(0.15"):
+        Plant(f=lambda a, b: -a, g=lambda a, b: (a - 0.1) * (a - 0.2) + 0 * b, name="cb")
+
+
+def _point(msg):
+    import re
+    return [float(v) for v in re.search(r"x = \(([^,]+), ([^)]+)\)", msg).groups()]
+
+
+def test_sympy_g_that_touches_zero_is_refused_near_the_zero():
+    with pytest.raises(PlantError, match="could not be proved nonzero") as e:
+        Plant.from_sympy(X2, (X1 - sp.Rational(3, 20)) ** 2 + (X2 - sp.Rational(1, 7)) ** 2, name="touch")
+    a, b = _point(str(e.value))
+    assert abs(a - 0.15) < 1e-4 and abs(b - 1 / 7) < 1e-4 and str(e.value).startswith("touch: g(x)")
+
+
+def test_sympy_g_zero_at_a_box_centre_is_named():
+    with pytest.raises(PlantError, match="vanishes \\(to working precision\\) at x = \\(0, 0\\)"):
+        Plant.from_sympy(X2, X1 + X2)
+    with pytest.raises(PlantError) as e:
+        Plant.from_sympy(X2, X1 * X2 - sp.Rational(1, 4) + 0 * X2)       # one sign at the centre, the other nearby
+    a, b = _point(str(e.value))
+    assert (a * b - 0.25) * (-0.25) <= 0 or abs(a * b - 0.25) < 1e-9
+
+
+def test_g_whose_sign_sympy_decides_is_proved():
+    assert Plant.from_sympy(X2, 1 + X1**2 + X2**2).g_proof == "proved"
+    assert Plant.from_sympy(X2, -2 - sp.exp(X1 + X2)).g_proof == "proved"
+
+
+@pytest.mark.parametrize("g_expr,proof", [
+    (2 + sp.cos(X1) * sp.sin(X2), "interval"),          # >= 1, SymPy's assumptions cannot tell
+    ((X1 - X2) ** 2 + sp.cos(X1) / 10 + sp.Rational(1, 5), "interval"),
+    (-3 - sp.tanh(X1 * X2), "interval"),
+    (2 + sp.sin(X1), "proved"),
+])
+def test_g_that_does_not_vanish_is_accepted_with_its_guarantee(g_expr, proof):
+    assert Plant.from_sympy(X2, g_expr).g_proof == proof
+
+
+def test_g_without_an_interval_translation_falls_back_to_sampling():
+    g = 2 + sp.Max(X1, X2) / 100                         # Max has no arb translation here
+    assert Plant.from_sympy(X2, g).g_proof == "sampled"
+    with pytest.raises(PlantError, match="changes sign or vanishes near"):
+        Plant.from_sympy(X2, (X1 - sp.Rational(1, 10)) * (X1 - sp.Rational(1, 5)) + sp.Max(X2, 0) ** 2 / 100)
+
+
+def test_g_with_a_pole_is_refused():
+    with pytest.raises(PlantError, match="not finite|changes sign"):
+        Plant.from_sympy(X2, 1 / (X1 - sp.Rational(1, 10)) + X2**2)

@@ -39,6 +39,23 @@ def test_rot_quat_roundtrip():
         assert min(np.abs(out - q).max(), np.abs(out + q).max()) < 1e-9
 
 
+def test_quaternion_conjugate_and_product():
+    P, Q = ca.SX.sym("p", 4), ca.SX.sym("q", 4)
+    F = _fn("f", [P, Q], [so3.quat_conj(Q), so3.quat_mul(P, Q), so3.quat_to_rot(so3.quat_conj(Q))])
+    for _ in range(20):
+        p, q = rng.normal(size=4), rng.normal(size=4)
+        c, pq, Rc = (np.array(v) for v in F(p, q))
+        np.testing.assert_array_equal(c.ravel(), [q[0], -q[1], -q[2], -q[3]])
+        # Hamilton product against SciPy's rotation composition (scalar-last there)
+        from scipy.spatial.transform import Rotation
+        r = (Rotation.from_quat([*p[1:], p[0]]) * Rotation.from_quat([*q[1:], q[0]])).as_quat()
+        want = np.r_[r[3], r[0:3]] * np.linalg.norm(p) * np.linalg.norm(q)
+        want = want if want @ pq.ravel() > 0 else -want
+        np.testing.assert_allclose(pq.ravel(), want, rtol=0, atol=1e-12)
+        Rq = np.array(_fn("R", [Q], [so3.quat_to_rot(Q)])(q))
+        np.testing.assert_allclose(Rc, Rq.T, rtol=0, atol=1e-12)
+
+
 def test_quaternion_kinematics_48_49():
     """eta' = -1/2 eps' e_omega, eps' = 1/2 (eta I + S(eps)) e_omega for the quaternion of R_e = R_d' R_b."""
     Rd = ca.SX.sym("Rd", 3, 3); Rb = ca.SX.sym("Rb", 3, 3); wb = ca.SX.sym("wb", 3); wd = ca.SX.sym("wd", 3)
@@ -55,8 +72,9 @@ def test_quaternion_kinematics_48_49():
         dq = (np.array(qe(Rd_t(h), Rb_t(h))).ravel() - np.array(qe(Rd_t(-h), Rb_t(-h))).ravel()) / (2 * h)
         e = np.array(ew(Rd0, Rb0, wb0, wd0)).ravel()
         eta, eps = q0[0], q0[1:]
-        np.testing.assert_allclose(dq[0], -0.5 * eps @ e, atol=1e-7)
-        np.testing.assert_allclose(dq[1:], 0.5 * (eta * np.eye(3) + _skew(eps)) @ e, atol=1e-7)
+        # central difference with h = 1e-6: rounding eps/h ~ 2e-10 dominates (measured 9e-11)
+        np.testing.assert_allclose(dq[0], -0.5 * eps @ e, atol=1e-9)
+        np.testing.assert_allclose(dq[1:], 0.5 * (eta * np.eye(3) + _skew(eps)) @ e, atol=1e-9)
 
 
 def test_torque_51_gives_53():
@@ -107,7 +125,8 @@ def test_omega_d_is_the_exact_derivative_of_R_df():
         np.testing.assert_allclose(R0[:, 2], u_f / np.linalg.norm(u_f), atol=1e-12)    # (37) on u_f
         A = R0.T @ (Rp - Rm) / (2 * h)
         w = np.array([A[2, 1], A[0, 2], A[1, 0]])
-        np.testing.assert_allclose(np.array(W(u_f, u_fd, psi, psid)).ravel(), w, atol=1e-6)
+        # central difference with h = 1e-6: rounding eps/h ~ 2e-10 dominates (measured 2.1e-10)
+        np.testing.assert_allclose(np.array(W(u_f, u_fd, psi, psid)).ravel(), w, atol=2e-9)
 
 
 def test_desired_attitude_degenerate_inputs_are_finite():
@@ -125,4 +144,4 @@ def test_filter_discretisation_is_exact():
     from scipy.integrate import solve_ivp
     u0 = np.array([0.3, -1, 9.0]); uf0 = np.array([0, 0, 9.81])
     sol = solve_ivp(lambda t, y: -15.0 * (y - u0), (0, 0.01), uf0, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(np.array(f(uf0, u0)).ravel(), sol.y[:, -1], atol=1e-9)
+    np.testing.assert_allclose(np.array(f(uf0, u0)).ravel(), sol.y[:, -1], rtol=0, atol=1e-12)   # measured 4.5e-14

@@ -32,8 +32,9 @@ def test_backends_agree(art):
     rc = E.simulate(SCN, art, backend="c", duration=2.0)
     rp = E.simulate(SCN, art, backend="casadi", duration=2.0)
     assert rc.t.size == rp.t.size == 2000
-    assert np.abs(rc.x - rp.x).max() <= 1e-9
-    assert np.abs(rc.command - rp.command).max() <= 1e-9 * max(1.0, np.abs(rp.command).max())
+    # both evaluate the same generated operations in the same order: measured 7e-15 (state), 1e-15 (command)
+    assert np.abs(rc.x - rp.x).max() <= 1e-11
+    assert np.abs(rc.command - rp.command).max() <= 1e-11 * max(1.0, np.abs(rp.command).max())
     assert not rc.diverged and np.all(rc.status == 0)
 
 
@@ -44,14 +45,22 @@ def test_python_control_interconnect_agrees(art):
     resp = ct.input_output_response(sys_, T, 0, X0=I.initial_state(SCN, art))
     r = E.simulate(SCN, art, backend="casadi", duration=n / SCN.simulation.control_rate)
     Y = np.asarray(resp.outputs).T
-    assert np.abs(Y[:n] - r.x).max() <= 1e-9
-    assert np.abs(Y[n] - r.x_final).max() <= 1e-9
+    assert np.abs(Y[:n] - r.x).max() <= 1e-13          # measured 1.1e-16: the same Functions, called in a loop
+    assert np.abs(Y[n] - r.x_final).max() <= 1e-13
 
 
 def test_tracking_metrics_on_a_short_run(art):
-    m = metrics(E.simulate(SCN, art, backend="casadi", duration=4.0))
-    assert m["t_track_5cm"] is not None and m["t_track_5cm"] < 3.0
-    assert not m["nan"]
+    """The logged e_p is p - p_d of the logged state and setpoint, t_track_1cm is where its norm last reaches
+    1 cm (recomputed here from the state), and the paper's claim (under 3 s) holds on it."""
+    r = E.simulate(SCN, art, backend="casadi", duration=4.0)
+    m = metrics(r)
+    ep = r.x[:, 0:3] - r.setpoint[:, 0:3]
+    np.testing.assert_allclose(r.cmd("e_p"), ep, rtol=0, atol=1e-15)
+    n = np.linalg.norm(ep, axis=1)
+    for thr, key in ((0.01, "t_track_1cm"), (0.05, "t_track_5cm")):
+        last = np.flatnonzero(n >= thr)[-1]
+        assert m[key] == r.t[last + 1] and n[last + 1:].max() < thr
+    assert m["t_track_1cm"] < 3.0 and not m["nan"]
 
 
 def test_divergence_stops_with_time_and_state_and_keeps_results(tmp_path):

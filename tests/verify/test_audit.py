@@ -36,16 +36,18 @@ def test_every_equation_and_claim_has_one_entry(entries, by_id):
         assert "the check raised" not in e["detail"], (e["id"], e["detail"])
 
 
-@pytest.mark.parametrize("eid,status", [
-    ("5", "corrected"), ("11", "holds"), ("44", "corrected"),
-    ("9", "fails"), ("10", "fails"), ("25", "fails"), ("g_inf", "fails"),
-    ("s_m", "corrected"), ("mu", "holds"), ("3", "holds"), ("4", "holds"), ("24", "holds"),
-    ("19", "holds"), ("26", "holds"), ("48", "holds"), ("49", "holds"), ("53", "holds"),
-    ("lemma2.3a", "holds"), ("lemma2.3b", "holds"), ("lemma2.2_fixed_time", "fails"),
-    ("lemma2.2_T2", "corrected"), ("thm2.1b", "fails"), ("ibar_approx", "unverifiable"),
-])
-def test_key_findings(by_id, eid, status):
-    assert by_id[eid]["status"] == status, by_id[eid]["detail"]
+#: the status of every entry: the audit's findings (README "What was reconstructed, chosen or changed",
+#: verify/README.md).  A change of any of them is a change of a finding and must be deliberate.
+_FAILS = {"9", "10", "25", "g_inf", "lemma2.2_fixed_time", "thm2.1b"}
+_CORRECTED = {"5", "44", "s_m", "lemma2.2_T2", "sec4_units"}
+_UNVERIFIABLE = {"ibar_approx"}
+EXPECTED = {i: ("fails" if i in _FAILS else "corrected" if i in _CORRECTED else
+                "unverifiable" if i in _UNVERIFIABLE else "holds") for i in EQUATION_IDS + CLAIM_IDS}
+
+
+@pytest.mark.parametrize("eid", list(EXPECTED))
+def test_key_findings(by_id, eid):
+    assert by_id[eid]["status"] == EXPECTED[eid], by_id[eid]["detail"]
 
 
 def test_details_carry_the_computed_values(by_id):
@@ -133,6 +135,15 @@ def test_sup_abs_encloses_the_supremum(expr, true_sup):
         assert enc.lower <= true_sup <= enc.upper
 
 
+def test_enclosure_reports_its_fields():
+    enc = bounds.sup_abs(sp.sin(T) / 10, T, 10.0)
+    d = enc.as_dict()
+    assert d == {"lower": enc.lower, "upper": enc.upper, "argmax": enc.argmax, "boxes": enc.boxes,
+                 "evaluations": enc.evaluations, "converged": enc.converged}
+    assert abs(d["argmax"] - 3 * math.pi / 2) < 1e-3 or abs(d["argmax"] - math.pi / 2) < 1e-3
+    assert d["evaluations"] >= 64 and d["converged"] is True
+
+
 def test_sup_abs_refuses_unknown_operations():
     with pytest.raises(bounds.UnsupportedExpression):
         bounds.sup_abs(sp.gamma(T + 1), T, 1.0)
@@ -157,3 +168,13 @@ def test_disturbance_bounds_are_rigorous_upper_bounds():
     for k in ("d1_dot", "d2", "d3"):
         for i in range(3):
             assert est[k][i] <= b[k][i]
+
+
+def test_sup_abs_reports_an_unconverged_search_as_such():
+    enc = bounds.sup_abs(sp.sin(7 * T) * sp.exp(-T / 5) + sp.cos(3 * T) / 2, T, 10.0, max_evals=70, rtol=1e-14)
+    assert not enc.converged and enc.evaluations >= 70
+    ts = np.linspace(0, 10, 200001)
+    dense = float(np.max(np.abs(np.sin(7 * ts) * np.exp(-ts / 5) + np.cos(3 * ts) / 2)))
+    assert enc.lower <= dense <= enc.upper          # still a valid (wider) enclosure
+    with pytest.raises(ValueError, match="horizon"):
+        bounds.sup_abs(sp.sin(T), T, 0.0)
