@@ -134,7 +134,9 @@ EQUIVALENT_FUNCTIONS: dict[tuple[str, str], str] = {
     ("fxtsym/core/scalar.py", "SympyBackend.tanhc"): "never called (tau/x uses tanhc_pow); dead code",
     ("fxtsym/core/scalar.py", "SympyBackend.sech2"): "never called (the SymPy ysech2 writes y/cosh(y)^2 itself); dead code",
 }
-_LEAD = "tested by the lead (the practical variant, the rotors and the mixer are the lead's work in progress)"
+_LEAD = ("the flight-ready variant and the airframe with rotors (issue 9, a named deviation from the paper): not among "
+         "the paper's laws issue 13 scores; tested in tests/quadrotor/test_practical.py, test_mixer.py, "
+         "tests/codegen/test_codegen_practical.py and bench/bench_practical.py")
 #: (module, where, regex, reason): mutants not scored here.  where = "line": the removed line matches (a line
 #: only the practical variant or an airframe with rotors executes); "change": the changed text (widened to
 #: whole words) matches, so that a mutant of the paper's part of a shared line stays in scope.
@@ -496,7 +498,7 @@ def classify(mod: str, m: dict) -> tuple[str | None, str]:
     if _only_the_cse_option(m["minus"], m["plus"]):
         return "equivalent", "cse (common-subexpression elimination) only merges identical subexpressions: same values"
     if mod == "fxtsym/quadrotor/controller.py" and _drops_the_layout(m["minus"], m["plus"]):
-        return "out of scope", "layout of the practical variant or of an airframe with rotors: tested by the lead"
+        return "out of scope", "layout of the practical variant or of an airframe with rotors: " + _LEAD
     if _only_a_symbol_name(m["minus"], m["plus"]):
         return "equivalent", ("renames a CasADi symbol (ca.SX.sym/MX.sym): the name is a label for printing, no "
                               "computed value, Function input/output name or generated C depends on it")

@@ -308,6 +308,25 @@ def test_phi_min_bisection_fallback(monkeypatch):
     assert got[0] == pytest.approx(want[0], rel=1e-14) and got[1] == pytest.approx(want[1], rel=1e-12)
 
 
+def test_phi_min_bisects_when_the_secant_root_leaves_the_bracket(monkeypatch):
+    """If Anderson's method returns a root outside the grid bracket (a root of phi' elsewhere), phi_min bisects
+    in the bracket instead; the default secant solver would not be confined to it.  Here every non-bisect call
+    returns a point far outside, so only bisection gives the right minimum (against the unpatched result)."""
+    orig = mp.findroot
+    solvers = []
+
+    def outside(f, x0, **k):
+        solvers.append(k.get("solver"))
+        if k.get("solver") != "bisect":
+            return mp.mpf(1e6)
+        return orig(f, x0, **k)
+    want = C.phi_min(3.0)
+    monkeypatch.setattr(C.mp, "findroot", outside)
+    got = C.phi_min(3.0)
+    assert got[0] == pytest.approx(want[0], rel=1e-14) and got[1] == pytest.approx(want[1], rel=1e-12)
+    assert "anderson" in solvers and "bisect" in solvers
+
+
 def test_admissible_design_range_default_is_six_digits():
     r = C.admissible_design_range()
     lo, hi = r["upper_exclusive_bracket"]
@@ -353,3 +372,15 @@ def test_phi_min_refuses_a_lambda_whose_dip_is_below_its_grid():
     cert = C.certify_phi(1e23)
     assert not cert.positive and math.isnan(cert.min) and cert.argmin is None
     assert any("min/argmin not computed" in n for n in cert.notes)
+
+
+def test_near0_bound_premise_needs_a_positive_eps():
+    """The premise 0 < eps <= e^(-1/2) of (N1)-(N5): eps = 0 and eps < 0 are refused, 0.5 and e^(-1/2) - 1e-9 held,
+    0.61 (> e^(-1/2) = 0.6065) refused."""
+    from flint import arb
+    c = arb(1.2)
+    for eps, ok in ((0.0, False), (-0.1, False), (0.5, True), (math.exp(-0.5) - 1e-9, True), (0.61, False)):
+        d = C.near0_bound(eps, c)
+        assert d["eps_le_exp_minus_half"] is ok, eps
+        if not ok:
+            assert d["proved"] is False, eps
