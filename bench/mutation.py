@@ -126,6 +126,11 @@ EQUIVALENT: dict[tuple[str, str, str, str], str] = {
      "k = 2 * Ra ** 2 - 2 * Ra.sqrt() - arb(2).log() - arb(1.5) * Ra.log() + Ra.log().log()"):
         "the check k(R) > 0 runs only for R >= 2 (checked first), where k and the mutant's k + 2 ln ln R are both "
         "positive and increasing (k(2) = 3.80, mutant 3.07; d/dR >= 8 - 0.71 - 0.75 - 0.73 > 0): the same verdict",
+    ("fxtsym/quadrotor/controller.py", "variant_of",
+     'return getattr(ctl, "variant", "paper") if ctl is not None else "paper"',
+     'return getattr(ctl, "variant", "PAPER") if ctl is not None else "paper"'):
+        "a scenario's [controller] section is a fxtsym.scenarios.model.Controller, a frozen dataclass whose field "
+        "variant always exists (default 'paper'): getattr's default is never used",
 }
 #: (module, function) -> why no mutant of it can change fxtsym's behaviour
 EQUIVALENT_FUNCTIONS: dict[tuple[str, str], str] = {
