@@ -104,10 +104,14 @@ def test_rk4_uses_the_three_disturbance_samples_at_their_times():
 def test_free_fall_is_exact():
     """No thrust, no torque, no disturbance: p(t) = p0 + v0 t - g t^2/2 e3 (RK4 is exact for a quadratic)."""
     fn = SM.rk4_step_function(SCN)
+    assert fn.name_in() == ["x", "act", "d_a", "d_m", "d_b", "h"] and fn.name_out() == ["x_next"]
     x0 = np.concatenate([[1.0, -2.0, 30.0], [0.5, 0.25, 3.0], [1, 0, 0, 0], [0, 0, 0]])
+    z = np.zeros(12)
+    # called by name, the same step as positionally
+    np.testing.assert_array_equal(np.array(fn(x=x0, act=np.zeros(4), d_a=z, d_m=z, d_b=z, h=1e-3)["x_next"]),
+                                  np.array(fn(x0, np.zeros(4), z, z, z, 1e-3)))
     x = x0.copy()
     h = 1e-3
-    z = np.zeros(12)
     for _ in range(2000):
         x = np.array(fn(x, np.zeros(4), z, z, z, h)).ravel()
     t = 2.0
