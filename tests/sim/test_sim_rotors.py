@@ -121,3 +121,27 @@ def test_simulate_writes_the_rotor_metrics_and_figure(art, tmp_path):
     assert m["variant"] == "practical" and 0 <= m["rotor_saturation_fraction"] <= 1
     cols = list(np.load(tmp_path / "o" / "trajectory.npz")["columns"])
     assert "mix_rotor_thrust_0" in cols and "x_rotor_thrust_3" in cols and "demand_0" in cols
+
+
+def test_authority_limited_fraction_in_chunks_is_its_definition(art):
+    """The share of periods whose commanded wrench (thrust, torque) differs from the demand of the law (before the
+    limits of P4/P8), computed from the logged columns here, equals the metric accumulated in any chunking; from a
+    3.6 m error the limits act in some periods but not all, so a count that kept only the last chunk would differ."""
+    from fxtsym.sim.metrics import Accumulator, log_of
+    scn = S.replace(PRAC, initial={"p": (3.0, -2.0, 1.0)})
+    r = E.simulate(scn, art, backend="casadi", duration=1.5)
+    demand = r.cmd("demand")
+    w = np.column_stack([r.cmd("thrust"), r.cmd("torque")])
+    limited = np.abs(demand - w).max(axis=1) > 1e-9 * np.maximum(1.0, np.abs(demand).max(axis=1))
+    want = limited.sum() / limited.size
+    assert 0.05 < want < 0.95
+    assert metrics(r)["authority_limited_fraction"] == want
+    log = log_of(r)
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        acc = Accumulator(r.dt, r.layout, r.variant)
+        cuts = np.sort(rng.choice(np.arange(1, log.shape[1]), size=12, replace=False))
+        for a, b in zip(np.r_[0, cuts], np.r_[cuts, log.shape[1]]):
+            acc.add(log[:, a:b])
+        res = acc.result(h=r.h)
+        assert res["authority_limited_fraction"] == want and res["diverged"] is False
