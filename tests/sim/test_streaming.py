@@ -160,3 +160,20 @@ def test_an_oversized_trajectory_is_refused_up_front_with_the_estimate(tmp_path)
     assert "\n" not in line and "about 228 MB" in line and "--max-output-mb 50" in line
     assert not out.exists()
     assert math.isclose(500_000 * 57 * 8 / 1e6, 228, rel_tol=1e-3)
+
+
+def test_stays_below_in_two_chunks_cut_anywhere():
+    """The time after which err stays below thr, fed in two chunks cut at every position (including right after
+    the last sample above thr, where the answer is the first time of the next chunk), against the definition:
+    t[j + 1] for the last j with err[j] >= thr, t[0] if there is none, None if err ends above thr."""
+    from fxtsym.sim.metrics import StaysBelow
+    t = np.arange(12) * 0.1 + 2.0
+    for err in (np.array([1, 1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0.0]), np.zeros(12), np.r_[np.zeros(11), 1.0],
+                np.r_[1.0, np.zeros(11)]):
+        above = np.flatnonzero(err >= 0.5)
+        want = None if err[-1] >= 0.5 else (float(t[above[-1] + 1]) if above.size else float(t[0]))
+        for cut in range(1, 12):
+            acc = StaysBelow(0.5)
+            acc.add(t[:cut], err[:cut])
+            acc.add(t[cut:], err[cut:])
+            assert acc.result() == want, (err, cut)

@@ -384,3 +384,12 @@ def test_near0_bound_premise_needs_a_positive_eps():
         assert d["eps_le_exp_minus_half"] is ok, eps
         if not ok:
             assert d["proved"] is False, eps
+
+
+def test_bracket_to_dict_is_every_field():
+    """Bracket.to_dict (public, for JSON) holds every field with its value (against dataclasses.asdict)."""
+    import dataclasses
+    b = C.Bracket(lo=8.1, hi=8.2, inside="lo", lam_star="8.13", counterexample_x=0.4, phi_upper=-1e-3,
+                  rel_width=1e-6, certificate_seconds=0.5, exact="hi end")
+    assert b.to_dict() == dataclasses.asdict(b) and list(b.to_dict()) == [f.name for f in dataclasses.fields(b)]
+    assert tuple(b) == (8.1, 8.2)
