@@ -240,3 +240,11 @@ def test_region_parameters_must_agree(good):
     assert phi_ref(1.0, 0.1) < 0
     assert check_certificate({"lambda": 0.1, "positive": False, "counterexample": 1.0})
     assert not check_certificate({"lambda": 0.1, "positive": False, "counterexample": True})
+
+
+def test_a_near0_region_beyond_its_lemma_is_rejected():
+    """The near-0 lemma (N1)-(N5) holds for 0 < eps <= e^(-1/2) = 0.6065 only: a certificate whose near-0 region
+    reaches eps = 0.7, or whose eps is 0 or negative, is rejected, even for lambda = 3 where phi is positive."""
+    assert check_certificate(_uniform(3.0, 64, 0.25))
+    for eps in (0.7, 1.0, 0.0, -0.25):
+        assert not check_certificate(_uniform(3.0, 64, eps)), eps
