@@ -32,8 +32,6 @@ reference at t = 0 (see :mod:`.samples`).
 from __future__ import annotations
 
 import math
-import os
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -70,7 +68,6 @@ VARIANT_SECTION = {"practical": "practical", "geometric": "geometric"}
 MAX_FLIGHTS = 1_000_000
 #: values of one grid
 MAX_GRID = 100_000
-MAX_FILE_BYTES = 1 << 20
 
 
 class SpecError(ScenarioError):
@@ -151,22 +148,6 @@ class Spec:
                 "converged_below": self.converged_below,
                 "groups": [{"name": g.name, "samples": g.samples, "flights": g.size,
                             "dimensions": {d.name: d.as_dict() for d in g.dims}} for g in self.groups]}
-
-
-def _read(file: Path) -> bytes:
-    try:
-        st = os.stat(file)
-    except OSError as exc:
-        raise SpecError(file, "-", f"cannot read the file: {exc.strerror or exc}") from None
-    import stat as _stat
-    if not _stat.S_ISREG(st.st_mode):
-        raise SpecError(file, "-", "is not a regular file; rule: a campaign spec is a TOML file")
-    if st.st_size > MAX_FILE_BYTES:
-        raise SpecError(file, "-", f"is {st.st_size:,} bytes; rule: at most {MAX_FILE_BYTES:,}")
-    try:
-        return file.read_bytes()
-    except OSError as exc:
-        raise SpecError(file, "-", f"cannot read the file: {exc.strerror or exc}") from None
 
 
 def _scenario_path(file: Path, key: str, value) -> Path:
@@ -310,16 +291,9 @@ _TOP = ("name", "scenario", "variants", "seed", "duration", "converged_within", 
 def load_spec(path) -> Spec:
     """Read and validate a campaign spec (see the module docstring)."""
     from ..baselines import VARIANTS
+    from ..scenarios.loader import read_toml
     file = Path(path)
-    raw = _read(file)
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise SpecError(file, "-", "is not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(file, "-", f"is not valid TOML: {exc}") from None
-    except (RecursionError, MemoryError):
-        raise SpecError(file, "-", "nests arrays or tables too deeply") from None
+    data = read_toml(file, SpecError, "campaign spec")
     extra = sorted(set(data) - set(_TOP))
     if extra:
         raise SpecError(file, extra[0], f"unknown key (allowed: {', '.join(_TOP)})")

@@ -217,20 +217,23 @@ def _inertia_range(r: _Reader, M):
                                        f"enters the simulator and the float C)")
 
 
-def _read(file: Path) -> bytes:
-    """The bytes of a regular file of at most MAX_FILE_BYTES (a FIFO or a device is never waited on)."""
+def read_toml(file: Path, error=ScenarioError, what: str = "scenario") -> dict:
+    """The table of a TOML file: a regular file (a FIFO or a device is never waited on) of at most
+    MAX_FILE_BYTES, UTF-8, valid TOML, not nested too deeply; otherwise ``error(file, "-", rule)``.  The one
+    reader of scenario files and of campaign specs (``error=SpecError, what="campaign spec"``)."""
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
         fd = os.open(file, flags)
     except OSError as exc:
-        raise ScenarioError(file, "-", f"cannot read the file: {exc.strerror or exc}") from None
+        raise error(file, "-", f"cannot read the file: {exc.strerror or exc}") from None
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
-            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file (a FIFO, a device or a socket)"
-            raise ScenarioError(file, "-", f"is {kind}; rule: a scenario is a regular TOML file")
+            kind = ("a folder, not a regular file" if stat.S_ISDIR(st.st_mode) else
+                    "not a regular file (a FIFO, a device or a socket)")
+            raise error(file, "-", f"is {kind}; rule: a {what} is a regular TOML file")
         if st.st_size > MAX_FILE_BYTES:
-            raise ScenarioError(file, "-", f"is {st.st_size:,} bytes; rule: at most {MAX_FILE_BYTES:,}")
+            raise error(file, "-", f"is {st.st_size:,} bytes; rule: at most {MAX_FILE_BYTES:,}")
         chunks, total = [], 0
         while True:
             b = os.read(fd, 1 << 16)
@@ -239,12 +242,20 @@ def _read(file: Path) -> bytes:
             chunks.append(b)
             total += len(b)
             if total > MAX_FILE_BYTES:
-                raise ScenarioError(file, "-", f"is larger than {MAX_FILE_BYTES:,} bytes; rule: at most that")
-        return b"".join(chunks)
+                raise error(file, "-", f"is larger than {MAX_FILE_BYTES:,} bytes; rule: at most that")
+        raw = b"".join(chunks)
     except OSError as exc:
-        raise ScenarioError(file, "-", f"cannot read the file: {exc.strerror or exc}") from None
+        raise error(file, "-", f"cannot read the file: {exc.strerror or exc}") from None
     finally:
         os.close(fd)
+    try:
+        return tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise error(file, "-", "is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(file, "-", f"is not valid TOML: {exc}") from None
+    except (RecursionError, MemoryError):
+        raise error(file, "-", f"nests arrays or tables too deeply; rule: a flat {what} file") from None
 
 
 def load(path=None, *, check_gains: bool = True) -> Scenario:
@@ -252,16 +263,7 @@ def load(path=None, *, check_gains: bool = True) -> Scenario:
 
     ``check_gains=False`` skips the parameter rules on the gains (the paper's conditions), for ``fxtsym verify``."""
     file = Path(path) if path is not None else default_path()
-    raw = _read(file)
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise ScenarioError(file, "-", "is not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(file, "-", f"is not valid TOML: {exc}") from None
-    except (RecursionError, MemoryError):
-        raise ScenarioError(file, "-", "nests arrays or tables too deeply; rule: a flat scenario file") from None
-    return from_dict(data, file, check_gains=check_gains)
+    return from_dict(read_toml(file), file, check_gains=check_gains)
 
 
 _SECTIONS = ("vehicle", "position", "attitude", "differentiator", "trajectory", "disturbances", "initial",

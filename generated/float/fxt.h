@@ -44,7 +44,7 @@ extern "C" {
 #define FXT_SCENARIO "paper_section4"          /**< scenario the defaults of fxt_quav_params_default come from */
 #define FXT_SCENARIO_paper_section4 1
 #define FXT_LAW "derived"                    /**< position law built into fxt_quav_step */
-#define FXT_SOURCE_SHA256 "0db0fb0858a61cdbb379a632a0fd95a1b0ab2f925216e51f955bc76fc927c730" /**< sha256 of the fxtsym sources (see manifest.json) */
+#define FXT_SOURCE_SHA256 "2970a9a4961412428ac4b773d92393069f117eb3810d0f0a447905c9ad363313" /**< sha256 of the fxtsym sources (see manifest.json) */
 #define FXT_QUAV_CONTROL_RATE_HZ 1.0e+03F /**< the scenario's control rate; dt = 1/rate (s) */
 
 /* ------------------------------------------------------------------ status codes */

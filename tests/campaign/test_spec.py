@@ -204,3 +204,17 @@ def test_scenario_paths_are_relative_to_the_spec(tmp_path):
         '["paper", "practical"]', '["paper"]') + '\n[[group]]\nname = "g"\n'))
     assert spec.scenario == scn
     assert Path(spec.scenario_label) == Path("sub/mine.toml")
+
+
+def test_a_spec_that_is_a_fifo_or_too_large_is_refused_without_reading_it(tmp_path):
+    """The spec is read like a scenario (fxtsym.scenarios.loader.read_toml): a FIFO is refused without waiting
+    on it, and a file over 1 MiB is refused by its size."""
+    import os
+    fifo = tmp_path / "spec.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(SpecError, match=r"\[-\] is not a regular file \(a FIFO"):
+        load_spec(fifo)
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"# " + b"x" * (1 << 20) + b"\n")
+    with pytest.raises(SpecError, match=r"bytes; rule: at most 1,048,576"):
+        load_spec(big)
