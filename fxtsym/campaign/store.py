@@ -18,9 +18,9 @@ import json
 import math
 import os
 import re
-import tempfile
 from pathlib import Path
 
+from ..core.files import atomic_write
 from .flight import OUTCOME_KEYS
 from .samples import INPUT_COLUMNS
 
@@ -51,20 +51,11 @@ def _clean(v):
 
 
 def write_part(parts: Path, row: dict):
-    """Write one flight's row atomically and durably (module docstring)."""
+    """Write one flight's row atomically (module docstring: renamed when complete, no fsync)."""
     failed = row.get("status") != "ok"
     name = part_name(row["variant"], int(row["index"]), failed)
     data = json.dumps({k: _clean(row.get(k)) for k, _ in COLUMNS}, sort_keys=True, allow_nan=False).encode()
-    fd, tmp = tempfile.mkstemp(prefix=TMP_PREFIX, dir=parts)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, parts / name)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    atomic_write(parts / name, data, prefix=TMP_PREFIX)
     if not failed:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(parts / part_name(row["variant"], int(row["index"]), True))

@@ -58,10 +58,10 @@ def _package_dir() -> Path:
     return Path(__file__).resolve().parents[1]
 
 
-def atomic_write(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+def atomic_write(path, data: bytes, prefix: str = TMP_PREFIX) -> Path:
+    """Write ``data`` to ``path`` through a temporary file (named ``prefix``...) in the same folder and a rename."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=TMP_PREFIX, dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=prefix, dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
