@@ -134,12 +134,14 @@ FORCE_MIN = 1e-6
 E3 = ca.DM([0, 0, 1])
 
 
-def layout(rotors: bool = False) -> dict:
-    """The vector layout, with the rotor fields of :mod:`fxtsym.quadrotor.controller` when ``rotors``."""
+def layout(rotors: bool | int = False) -> dict:
+    """The vector layout, with the rotor fields of :mod:`fxtsym.quadrotor.controller` when ``rotors`` (True: four
+    rotors, or their number)."""
     out = {k: list(v) for k, v in LAYOUT.items()}
     if rotors:
-        out["params"] += list(_qc.ROTOR_PARAMS)
-        out["rotor_command"] = list(_qc.ROTOR_COMMAND)
+        full = _qc.layout("paper", rotors)
+        out["params"] += full["params"][len(_qc.LAYOUT["params"]):]
+        out["rotor_command"] = full["rotor_command"]
     return out
 
 
@@ -148,7 +150,8 @@ def variant_of(scenario) -> str:
 
 
 def layout_for(scenario) -> dict:
-    return layout(getattr(getattr(scenario, "vehicle", None), "rotors", None) is not None)
+    r = getattr(getattr(scenario, "vehicle", None), "rotors", None)
+    return layout(False if r is None else len(r.spin))
 
 
 def _clamp(v, name):

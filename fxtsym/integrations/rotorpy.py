@@ -68,9 +68,9 @@ def _rot(q):
 
 # ----------------------------------------------------------------------------- quad_params
 def _rotor_geometry(scn):
-    from ..quadrotor.rotors import rotor_positions
+    from ..quadrotor.rotors import rotor_xy
     r = scn.vehicle.rotors
-    xs, ys = rotor_positions(r.layout, r.arm)
+    xs, ys = rotor_xy(r)
     return xs, ys, r
 
 

@@ -56,7 +56,7 @@ from . import attitude, desired, differentiator, mixer, position, practical
 
 __all__ = ["LAYOUT", "VARIANTS", "ROTOR_PARAMS", "ROTOR_COMMAND", "CONSTANT_KEYS", "CACHE_RANGE", "layout", "layout_for",
            "variant_of", "size", "build_step", "build_step_parts", "build_reset", "build_mix", "step_constants",
-           "time_step", "default_params", "params_vector", "rotor_param_values",
+           "time_step", "default_params", "params_vector", "rotor_param_values", "rotor_params",
            "unpack", "pack"]
 
 #: the controller variants a scenario can choose
@@ -106,16 +106,24 @@ CONSTANT_KEYS = ("dt", "omega_d_dot_cutoff", "gamma")
 CACHE_RANGE = (0.0, 1.0)
 
 
-#: the rotor geometry and limits in the parameters (when the scenario has rotors), see :mod:`.rotors`
-ROTOR_PARAMS = (("rotor_x", 4), ("rotor_y", 4), ("rotor_yaw", 4), ("rotor_thrust_min", 1), ("rotor_thrust_max", 1),
-                ("rotor_k_f", 1))
-#: the output of the mixer (fxt_quav_mix), see :mod:`.mixer`
-ROTOR_COMMAND = tuple(mixer.MIX_OUTPUTS)
+def rotor_params(n: int = 4) -> tuple:
+    """The rotor geometry and limits in the parameters of an airframe with n rotors (see :mod:`.rotors`):
+    positions, yaw coefficients, the allocation's pseudo-inverse (4 n: column j of B, then column j + 1), limits."""
+    return (("rotor_x", n), ("rotor_y", n), ("rotor_yaw", n), ("rotor_pinv", 4 * n), ("rotor_thrust_min", 1),
+            ("rotor_thrust_max", 1), ("rotor_k_f", 1))
+
+
+#: the rotor fields of the parameters of a four-rotor airframe (:func:`rotor_params`)
+ROTOR_PARAMS = rotor_params(4)
+#: the output of the mixer (fxt_quav_mix) of a four-rotor airframe, see :mod:`.mixer` (``mixer.mix_outputs(n)``)
+ROTOR_COMMAND = tuple(mixer.mix_outputs(4))
 
 UNITS.update(practical.UNITS)
 UNITS.update({
     "rotor_x": "m, rotor positions along body x", "rotor_y": "m, rotor positions along body y",
     "rotor_yaw": "m, yaw torque per N of rotor thrust (spin * c_tau_f)", "rotor_thrust_min": "N, per rotor",
+    "rotor_pinv": "pseudo-inverse B (n x 4) of the allocation, by column: B[i, j] at j n + i (m^-1 for the torque "
+                  "columns; must match rotor_x, rotor_y, rotor_yaw: the parameter rules)",
     "rotor_thrust_max": "N, per rotor", "rotor_k_f": "N/(rad/s)^2, thrust coefficient (0: unknown, speeds 0)",
     "demand": "thrust (N) and torque (N m) asked for before the rotor limits (P8)",
     "rotor_thrust": "N, per rotor", "rotor_speed": "rad/s, sqrt(f/k_f) (0 if k_f is unknown)",
@@ -125,21 +133,22 @@ UNITS.update({
 })
 
 
-def layout(variant: str = "paper", rotors: bool = False) -> dict:
+def layout(variant: str = "paper", rotors: bool | int = False) -> dict:
     """The vector layout of a variant (``"paper"`` or ``"practical"``), with or without rotor fields.
 
-    ``layout("paper", False)`` is :data:`LAYOUT`.  The practical variant always has rotors (its limits
-    come from them)."""
+    ``layout("paper", False)`` is :data:`LAYOUT`.  ``rotors``: False, True (four rotors) or the number of
+    rotors n.  The practical variant always has rotors (its limits come from them; four when not given)."""
     if variant not in VARIANTS:
         raise ValueError(f"variant={variant!r}: must be one of {VARIANTS}")
     out = {k: list(v) for k, v in LAYOUT.items()}
     if variant == "practical":
         out["params"] += list(practical.PARAMS)
         out["command"] += [("demand", 4)]
-        rotors = True
+        rotors = rotors or True
     if rotors:
-        out["params"] += list(ROTOR_PARAMS)
-        out["rotor_command"] = list(ROTOR_COMMAND)
+        n = 4 if rotors is True else int(rotors)
+        out["params"] += list(rotor_params(n))
+        out["rotor_command"] = list(mixer.mix_outputs(n))
     return out
 
 
@@ -149,8 +158,10 @@ def variant_of(scenario) -> str:
     return getattr(ctl, "variant", "paper") if ctl is not None else "paper"
 
 
-def _has_rotors(scenario) -> bool:
-    return getattr(getattr(scenario, "vehicle", None), "rotors", None) is not None
+def _has_rotors(scenario) -> bool | int:
+    """False without rotors, else the number of rotors."""
+    r = getattr(getattr(scenario, "vehicle", None), "rotors", None)
+    return False if r is None else len(r.spin)
 
 
 def layout_for(scenario) -> dict:
@@ -411,7 +422,7 @@ def build_mix(scenario, precision: str = "double", lay: dict | None = None) -> c
     c = ca.SX.sym("command", size("command", lay))
     P, Cm = unpack("params", p, lay), unpack("command", c, lay)
     out = mixer.prioritized_mix(Cm["thrust"], Cm["torque"], P["rotor_x"], P["rotor_y"], P["rotor_yaw"],
-                                P["rotor_thrust_min"], P["rotor_thrust_max"], P["rotor_k_f"])
+                                P["rotor_pinv"], P["rotor_thrust_min"], P["rotor_thrust_max"], P["rotor_k_f"])
     return ca.Function("quav_mix", [p, c], [pack("rotor_command", out, lay)], ["params", "command"],
                        ["rotor_command"], {"cse": True})
 
@@ -439,6 +450,7 @@ def default_params(scenario) -> dict:
             "use_eq39": [1.0 if pr.desired_input == "paper39" else 0.0],
             "thrust_norm": [1.0 if pr.thrust == "norm" else 0.0],
             "attitude_s_linear": [pr.attitude_s_linear], "attitude_s_margin": [pr.attitude_s_margin],
+            "integral_gain": [pr.integral_gain], "integral_limit": [pr.integral_limit],
         })
     if "rotor_command" in lay:
         vals.update(rotor_param_values(v))
@@ -449,11 +461,17 @@ def default_params(scenario) -> dict:
 
 
 def rotor_param_values(vehicle) -> dict:
-    """The :data:`ROTOR_PARAMS` fields of a vehicle with ``[vehicle.rotors]``: {field: [floats]}."""
-    from .rotors import rotor_positions
+    """The :func:`rotor_params` fields of a vehicle with ``[vehicle.rotors]``: {field: [floats]}.
+
+    ``rotor_pinv`` is the allocation's pseudo-inverse (:func:`.rotors.pseudo_inverse`): the closed form for
+    the '+' and 'x' layouts, the general formula for positions."""
+    from .rotors import pseudo_inverse, rotor_xy
     r = vehicle.rotors
-    rx, ry = rotor_positions(r.layout, r.arm)
-    return {"rotor_x": list(rx), "rotor_y": list(ry), "rotor_yaw": [sp_ * r.c_tau_f for sp_ in r.spin],
+    rx, ry = rotor_xy(r)
+    ryaw = [sp_ * r.c_tau_f for sp_ in r.spin]
+    B = pseudo_inverse(rx, ry, ryaw, closed_form=r.positions is None)
+    return {"rotor_x": list(rx), "rotor_y": list(ry), "rotor_yaw": ryaw,
+            "rotor_pinv": [float(x) for x in B.T.ravel()],
             "rotor_thrust_min": [r.thrust_min], "rotor_thrust_max": [r.thrust_max],
             "rotor_k_f": [r.k_f if r.k_f is not None else 0.0]}
 

@@ -51,7 +51,6 @@ from ..core import scalar as S
 from ..core.general import Shaping
 from ..core.limits import boundary_layer, clip_norm, soft_saturation, soft_saturation_vec
 from .mixer import prioritized_mix
-from .rotors import N_ROTORS
 
 __all__ = ["position_shaping", "limit_acceleration", "collective_range", "attitude_surface", "attitude_reach",
            "feasible_wrench",
@@ -62,6 +61,7 @@ PARAMS = (
     ("position_boundary", 1), ("error_linear", 1), ("error_margin", 1), ("s_cap", 1),
     ("thrust_headroom", 1), ("max_tilt", 1), ("attitude_rate_linear", 1), ("attitude_rate_margin", 1),
     ("use_eq39", 1), ("thrust_norm", 1), ("attitude_s_linear", 1), ("attitude_s_margin", 1),
+    ("integral_gain", 1), ("integral_limit", 1),
 )
 UNITS = {
     "position_boundary": "m/s, boundary layer of sign(s) in (20) (P1)",
@@ -76,6 +76,8 @@ UNITS = {
     "thrust_norm": "1: thrust m |u| as (38); 0: m (u0 . z_b) (P6)",
     "attitude_s_linear": "rad/s, |s_omega,i| up to which tau0 of (52) is unchanged (P9)",
     "attitude_s_margin": "rad/s, smooth saturation margin of s_omega in (52) (P9)",
+    "integral_gain": "1/s, rate of the integral of the position error's surface (P10; 0: off)",
+    "integral_limit": "m/s^2, bound of the integral's acceleration contribution (P10, anti-windup)",
 }
 
 
@@ -94,10 +96,17 @@ def position_shaping(P, B) -> Shaping:
 
 def collective_range(P):
     """(T_lo, T_hi): the collective thrust range (N) the position loop may ask for (P4):
-    n (f_min + h (f_max - f_min)) .. n (f_max - h (f_max - f_min)), h = thrust_headroom."""
+    max_i (f_min + h (f_max - f_min))/b_i .. min_i (f_max - h (f_max - f_min))/b_i, h = thrust_headroom and
+    b = B e_1 the rotor thrusts of a unit collective thrust (:mod:`.mixer`); for the '+' and 'x' layouts
+    (b_i = 1/n) n (f_min + h ..) .. n (f_max - h ..)."""
     room = P["rotor_thrust_max"] - P["rotor_thrust_min"]
     h = P["thrust_headroom"] * room
-    return N_ROTORS * (P["rotor_thrust_min"] + h), N_ROTORS * (P["rotor_thrust_max"] - h)
+    n = P["rotor_x"].numel()
+    b = [ca.fmax(P["rotor_pinv"][i], 1e-12) for i in range(n)]
+    lo, hi = (P["rotor_thrust_min"] + h) / b[0], (P["rotor_thrust_max"] - h) / b[0]
+    for i in range(1, n):
+        lo, hi = ca.fmax(lo, (P["rotor_thrust_min"] + h) / b[i]), ca.fmin(hi, (P["rotor_thrust_max"] - h) / b[i])
+    return lo, hi
 
 
 def limit_acceleration(u0, P):
@@ -137,8 +146,8 @@ def attitude_reach(P):
 
 def feasible_wrench(thrust, torque, P):
     """P8: the wrench the rotors realise for the command, by the mixer's priority (:func:`.mixer.prioritized_mix`)."""
-    m = prioritized_mix(thrust, torque, P["rotor_x"], P["rotor_y"], P["rotor_yaw"], P["rotor_thrust_min"],
-                        P["rotor_thrust_max"], P["rotor_k_f"])
+    m = prioritized_mix(thrust, torque, P["rotor_x"], P["rotor_y"], P["rotor_yaw"], P["rotor_pinv"],
+                        P["rotor_thrust_min"], P["rotor_thrust_max"], P["rotor_k_f"])
     w = m["wrench"]
     return w[0], w[1:4]
 

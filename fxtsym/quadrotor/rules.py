@@ -34,11 +34,18 @@ What is checked (:func:`for_layout` picks the rules whose members a layout has):
   lambda_omega > 1.5/tanh(1), k_eps > 0 (50), gamma > 0 (40), K0 > 0 (51), the differentiator's
   L, lambda0, lambda1 > 0 and omega_d_dot_cutoff >= 0.  (23)'s k_s > delta_s/mu_s and (8) on (53)
   depend on the disturbance bounds: ``fxtsym verify`` reports them, nothing refuses them.
-* the practical variant's limits (P1-P8 of :mod:`.practical`), the hover thrust inside its
-  collective range;
-* the rotors: 0 <= f_min < f_max, n f_max > m g > n f_min, k_f >= 0, and a geometry whose
-  allocation rows are nonzero and orthogonal (adjacent rotors spin in opposite directions, '+' or
-  'x' layout: the closed-form inverse of :mod:`.rotors` is exact only then).
+* the practical variant's limits (P1-P10 of :mod:`.practical`), the hover thrust inside its
+  collective range (with the rotors: m g B_i0 inside (f_min + h, f_max - h) for every rotor i);
+* the rotors (n of them, :func:`rotor_rules`): 0 <= f_min < f_max, k_f >= 0; the geometry: the rotors
+  make every direction of thrust and torque, i.e. the 4 x n allocation A of :mod:`.rotors` has rank
+  4, checked as A B = I for the parameter ``rotor_pinv`` = B (each entry within
+  :data:`PINV_TOLERANCE` of the sum of its terms' magnitudes; no B exists for a rank-deficient A),
+  B A symmetric (B is then the Moore-Penrose pseudo-inverse, the one the mixer is defined with), and
+  A well conditioned: sqrt(sum_j |a_j|^2 |b_j|^2 / 4) <= :data:`GEOMETRY_MAX_CONDITION` (a_j the rows
+  of A, b_j the columns of B: the Frobenius condition number of A with its rows normalised, over
+  its minimum 4; invariant to the units of the rows; 1 when the rows are orthogonal, as for the '+'
+  and 'x' layouts with alternating spins); each rotor's hover thrust m g B_i0 inside (f_min, f_max)
+  (n f_max > m g > n f_min for the symmetric layouts; it implies B_i0 > 0).
 
 Not checked here: the ranges the loader also enforces on every number (positive parameters in
 [1e-9, 1e9], for the float C), which are about representability, not physics.
@@ -52,7 +59,7 @@ import numpy as np
 
 __all__ = ["Expr", "P", "K", "fabs", "Rule", "RULES", "WARNINGS", "for_layout", "first_broken", "values_of",
            "INERTIA_TRIANGLE_TOLERANCE", "LAMBDA_17", "LAMBDA_22", "LAMBDA_PHI_MAX", "SYMMETRY_TOLERANCE",
-           "ORTHOGONALITY_TOLERANCE", "offsets"]
+           "PINV_TOLERANCE", "GEOMETRY_MAX_CONDITION", "offsets", "rotor_rules"]
 
 TANH1 = math.tanh(1.0)
 #: (7)/(17): lambda >= (theta/2 + 1)/tanh(1) for some theta > 1, i.e. lambda > 1.5/tanh(1)
@@ -66,8 +73,11 @@ LAMBDA_PHI_MAX = 8.1344
 INERTIA_TRIANGLE_TOLERANCE = 0.02
 #: |J_ij - J_ji| <= this * (|J_00| + |J_11| + |J_22|)
 SYMMETRY_TOLERANCE = 1e-9
-#: |r_j . r_k| <= this * |r_j| |r_k| for two rows of the allocation matrix (checked squared)
-ORTHOGONALITY_TOLERANCE = 1e-6
+#: |(A B)_jk - delta_jk| and |(B A)_il - (B A)_li| at most this fraction of the sum of the |terms| (float C:
+#: rounding of B and of the sums is below 1e-6 of it for n <= 16 rotors)
+PINV_TOLERANCE = 1e-5
+#: the largest condition sqrt(sum_j |a_j|^2 |b_j|^2 / 4) of the allocation (1: orthogonal rows)
+GEOMETRY_MAX_CONDITION = 10.0
 
 
 # ----------------------------------------------------------------------------- expressions
@@ -291,8 +301,6 @@ def _gain_rules() -> list:
 def _practical_rules() -> list:
     def r(id_, test, text, src, member):
         return Rule(id_, test, text, src, member, kind="limit")
-    h = P("thrust_headroom") * (P("rotor_thrust_max") - P("rotor_thrust_min"))
-    weight = P("mass") * P("gravity")
     return [
         r("position_boundary", P("position_boundary") > 0, "position_boundary > 0", "P1", "position_boundary"),
         r("error_linear", P("error_linear") >= 0, "error_linear >= 0", "P2", "error_linear"),
@@ -308,47 +316,89 @@ def _practical_rules() -> list:
           "attitude_rate_linear"),
         r("attitude_rate_margin", P("attitude_rate_margin") > 0, "attitude_rate_margin > 0", "P7",
           "attitude_rate_margin"),
-        r("collective_low", 4 * (P("rotor_thrust_min") + h) < weight,
-          "the collective range n (f_min + h (f_max - f_min)) .. n (f_max - h (f_max - f_min)) contains the hover "
-          "thrust m g", "P4", "thrust_headroom"),
-        r("collective_high", weight < 4 * (P("rotor_thrust_max") - h),
-          "the collective range n (f_min + h (f_max - f_min)) .. n (f_max - h (f_max - f_min)) contains the hover "
-          "thrust m g", "P4", "thrust_headroom"),
+        r("integral_gain", P("integral_gain") >= 0, "integral_gain >= 0 (0: off)", "P10", "integral_gain"),
+        r("integral_limit", P("integral_limit") >= 0, "integral_limit >= 0", "P10", "integral_limit"),
     ]
 
 
-def _rotor_rules() -> list:
+def _pinv(i, j, n):
+    """Entry (i, j) of the pseudo-inverse B (n x 4) in the parameter ``rotor_pinv`` (column j contiguous)."""
+    return P("rotor_pinv", j * n + i)
+
+
+def _alloc_rows(n):
+    """The rows of the allocation matrix A (:mod:`.rotors`) as expressions: 1, y_i, -x_i, k_i."""
+    return [[K(1.0)] * n, [P("rotor_y", i) for i in range(n)], [K(0.0) - P("rotor_x", i) for i in range(n)],
+            [P("rotor_yaw", i) for i in range(n)]]
+
+
+def _rotor_rules(n: int) -> list:
+    """The rotor rules of an airframe with n rotors (module docstring: the rotors)."""
     weight = P("mass") * P("gravity")
     out = [
         Rule("rotor_thrust_min", P("rotor_thrust_min") >= 0, "rotor_thrust_min >= 0", "rotors", "rotor_thrust_min"),
         Rule("rotor_thrust_range", P("rotor_thrust_max") > P("rotor_thrust_min"), "rotor_thrust_max > rotor_thrust_min",
              "rotors", "rotor_thrust_max"),
-        Rule("rotor_lift", 4 * P("rotor_thrust_max") > weight,
-             "4 rotor_thrust_max > mass gravity (f_max n > m g: the rotors can lift the vehicle)", "rotors",
-             "rotor_thrust_max"),
-        Rule("rotor_hover", 4 * P("rotor_thrust_min") < weight,
-             "4 rotor_thrust_min < mass gravity (f_min n < m g: the vehicle must be able to hover)", "rotors",
-             "rotor_thrust_min"),
         Rule("rotor_k_f", P("rotor_k_f") >= 0, "rotor_k_f >= 0 (0: unknown)", "rotors", "rotor_k_f"),
     ]
-    rows = [[K(1.0)] * 4, [P("rotor_y", i) for i in range(4)], [K(0.0) - P("rotor_x", i) for i in range(4)],
-            [P("rotor_yaw", i) for i in range(4)]]
-    members = (None, "rotor_y", "rotor_x", "rotor_yaw")
-    n2 = [_sum([x * x for x in row]) for row in rows]
-    geo = ("the allocation rows are nonzero and orthogonal (a '+' or 'x' layout whose adjacent rotors spin in "
-           "opposite directions; otherwise roll, pitch and yaw are not independent)")
-    for j in (1, 2, 3):
-        out.append(Rule(f"rotor_row_{j}", n2[j] > 0, geo, "rotors", members[j]))
-    tol2 = ORTHOGONALITY_TOLERANCE ** 2
+    A = _alloc_rows(n)
+    rank = ("the rotors make every direction of thrust and torque: A rotor_pinv = I, A the 4 x n allocation of the "
+            "rotor positions and spins (rank 4) and rotor_pinv its pseudo-inverse")
     for j in range(4):
-        for k in range(j + 1, 4):
-            dot = _sum([rows[j][i] * rows[k][i] for i in range(4)])
-            out.append(Rule(f"rotor_rows_{j}{k}", dot * dot <= tol2 * n2[j] * n2[k], geo, "rotors", members[k]))
+        for k in range(4):
+            terms = [A[j][i] * _pinv(i, k, n) for i in range(n)]
+            scale = _sum([fabs(t) for t in terms])
+            out.append(Rule(f"rotor_rank_{j}{k}", fabs(_sum(terms) - (1.0 if j == k else 0.0)) <= PINV_TOLERANCE * scale
+                            + (PINV_TOLERANCE if j == k else 0.0), rank, "rotors", "rotor_pinv", k * n))
+    sym = ("rotor_pinv is the pseudo-inverse of the allocation (rotor_pinv A is symmetric: the rotor thrusts of least "
+           "norm for each wrench)")
+    for i in range(n):
+        for m in range(i + 1, n):
+            t1 = [_pinv(i, j, n) * A[j][m] for j in range(4)]
+            t2 = [_pinv(m, j, n) * A[j][i] for j in range(4)]
+            scale = _sum([fabs(t) for t in t1 + t2])
+            out.append(Rule(f"rotor_pinv_sym_{i}_{m}", fabs(_sum(t1) - _sum(t2)) <= PINV_TOLERANCE * scale, sym,
+                            "rotors", "rotor_pinv", i))
+    cond = _sum([_sum([x * x for x in A[j]]) * _sum([_pinv(i, j, n) * _pinv(i, j, n) for i in range(n)])
+                 for j in range(4)])
+    out.append(Rule("rotor_condition", cond <= 4 * GEOMETRY_MAX_CONDITION ** 2,
+                    f"the allocation is well conditioned: sqrt(sum_j |a_j|^2 |b_j|^2 / 4) <= {GEOMETRY_MAX_CONDITION:g} "
+                    f"(a_j the rows of A, b_j the columns of rotor_pinv; 1 for orthogonal rows, the '+' and 'x' "
+                    f"layouts)", "rotors", "rotor_pinv"))
+    for i in range(n):
+        out.append(Rule(f"rotor_lift_{i}", weight * _pinv(i, 0, n) < P("rotor_thrust_max"),
+                        "the rotors can lift the vehicle: each rotor's hover thrust m g rotor_pinv[i, 0] < "
+                        "rotor_thrust_max (f_max n > m g for the '+' and 'x' layouts)", "rotors", "rotor_thrust_max"))
+    for i in range(n):
+        out.append(Rule(f"rotor_hover_{i}", P("rotor_thrust_min") < weight * _pinv(i, 0, n),
+                        "the vehicle must be able to hover: each rotor's hover thrust m g rotor_pinv[i, 0] > "
+                        "rotor_thrust_min (f_min n < m g for the '+' and 'x' layouts)", "rotors", "rotor_thrust_min"))
+    h = P("thrust_headroom") * (P("rotor_thrust_max") - P("rotor_thrust_min"))
+    coll = ("the collective range max_i (f_min + h (f_max - f_min))/b_i .. min_i (f_max - h (f_max - f_min))/b_i "
+            "(b = rotor_pinv[:, 0]; n (f_min + h ..) .. n (f_max - h ..) for the '+' and 'x' layouts) contains the "
+            "hover thrust m g")
+    for i in range(n):
+        out.append(Rule(f"collective_low_{i}", P("rotor_thrust_min") + h < weight * _pinv(i, 0, n), coll, "P4",
+                        "thrust_headroom", kind="limit"))
+        out.append(Rule(f"collective_high_{i}", weight * _pinv(i, 0, n) < P("rotor_thrust_max") - h, coll, "P4",
+                        "thrust_headroom", kind="limit"))
     return out
 
 
+_ROTOR_RULES: dict = {}
+
+
+def rotor_rules(n: int) -> tuple:
+    """The rotor rules for n rotors (cached)."""
+    if n not in _ROTOR_RULES:
+        _ROTOR_RULES[n] = tuple(_rotor_rules(n))
+    return _ROTOR_RULES[n]
+
+
 #: every rule, in the order they are checked (the first broken one is reported)
-RULES: tuple = tuple(_vehicle_rules() + _gain_rules() + _practical_rules() + _rotor_rules())
+_BASE_RULES: tuple = tuple(_vehicle_rules() + _gain_rules() + _practical_rules())
+#: every rule of a four-rotor airframe (:func:`for_layout` takes the rotor rules of the layout's n)
+RULES: tuple = _BASE_RULES + rotor_rules(4)
 #: rules the loader only warns about (the C does not check them): the exact triangle inequality
 WARNINGS: tuple = tuple(_triangle_rules(0.0, "inertia_triangle_exact", ""))
 
@@ -357,7 +407,8 @@ def for_layout(params_fields, extra=()) -> list:
     """The rules (RULES, then ``extra``) whose members all exist in a parameter layout ((name, size), ...)."""
     sizes = dict((n, k) for n, k in params_fields)
     out = []
-    for r in tuple(RULES) + tuple(extra):
+    rot = rotor_rules(sizes["rotor_x"]) if "rotor_x" in sizes else ()
+    for r in _BASE_RULES + rot + tuple(extra):
         if r.members <= set(sizes) and r.member in sizes:
             out.append(r)
     return out

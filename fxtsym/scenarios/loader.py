@@ -44,7 +44,7 @@ from ..baselines import VARIANTS, controller_for, param_rules
 from ..core.errors import InputError, ScenarioError, ScenarioWarning
 from ..quadrotor import rules as R
 from ..quadrotor.controller import rotor_param_values
-from ..quadrotor.rotors import LAYOUT_ANGLES_DEG
+from ..quadrotor.rotors import LAYOUT_ANGLES_DEG, MAX_ROTORS, allocation_numeric
 from . import expressions as X
 from .limits import timing
 from .model import (AttitudeGains, Controller, Differentiator, Disturbances, Geometric, Initial, Noise, PositionGains,
@@ -56,6 +56,10 @@ __all__ = ["load", "from_dict", "default_path", "shipped"]
 MAX_FILE_BYTES = 1 << 20
 #: every positive parameter (masses, gains, rates, bounds) and each inertia eigenvalue
 PARAM_RANGE = (1e-9, 1e9)
+#: the fewest rotors of an airframe (four: thrust and three torques)
+MIN_ROTORS = 4
+#: |x|, |y| of a rotor position (m)
+MAX_POSITION = 1e3
 #: |initial p, v, omega| entries
 MAX_STATE = 1e6
 #: derivatives of each signal the pipeline takes (labels: the signal and its derivatives)
@@ -354,6 +358,7 @@ RULE_KEYS = {
     "diff_L": "differentiator.L", "diff_lambda0": "differentiator.lambda0", "diff_lambda1": "differentiator.lambda1",
     "max_tilt": "practical.max_tilt_deg",
     "rotor_x": "vehicle.rotors.arm", "rotor_y": "vehicle.rotors.arm", "rotor_yaw": "vehicle.rotors.spin",
+    "rotor_pinv": "vehicle.rotors",
     "rotor_thrust_min": "vehicle.rotors.thrust_min", "rotor_thrust_max": "vehicle.rotors.thrust_max",
     "rotor_k_f": "vehicle.rotors.k_f",
 }
@@ -370,7 +375,25 @@ def _shown(member, vals):
     if member == "inertia":
         ev = np.linalg.eigvalsh(np.array(v).reshape(3, 3))
         return f"inertia rows {np.array(v).reshape(3, 3).tolist()} (principal moments {ev.tolist()})"
+    if member == "rotor_pinv":
+        return _geometry_shown(vals)
     return f"{member} = {v[0]!r}" if len(v) == 1 else f"{member} = {v!r}"
+
+
+def _geometry_shown(vals) -> str:
+    """The allocation's rank, condition and (rank < 4) a wrench direction no rotor thrusts make."""
+    A = allocation_numeric(vals["rotor_x"], vals["rotor_y"], vals["rotor_yaw"])
+    An = A / np.linalg.norm(A, axis=1, keepdims=True).clip(1e-300)
+    U, sv, _ = np.linalg.svd(An)
+    rank = int(np.sum(sv > 1e-9 * sv[0]))
+    if rank < 4:
+        w = U[:, -1] / np.linalg.norm(A, axis=1).clip(1e-300)
+        w = w / np.abs(w).max() + 0.0
+        return (f"allocation rank {rank} of 4: no rotor thrusts make the wrench direction (thrust, tau_x, tau_y, "
+                f"tau_z) = {np.array2string(w, precision=3, suppress_small=True)}")
+    B = np.linalg.pinv(A)
+    cond = float(np.sqrt(np.sum(np.sum(A * A, axis=1) * np.sum(B * B, axis=0)) / 4))
+    return f"allocation condition {cond:.4g} (row-normalised singular values {np.array2string(sv, precision=3)})"
 
 
 def _apply_rules(r: _Reader, rules, vals, variant: str):
@@ -408,20 +431,59 @@ def _check_controller(r: _Reader, scn: Scenario, check_gains: bool):
     _apply_rules(r, rules, mod.default_params(scn), scn.controller.variant)
 
 
+def _positions(r: _Reader, s, name) -> tuple:
+    """``positions``: n >= 4 rows [x, y] (m), finite, at most MAX_POSITION in magnitude, distinct."""
+    v = s["positions"]
+    key = f"{name}.positions"
+    if not isinstance(v, list) or not MIN_ROTORS <= len(v) <= MAX_ROTORS:
+        raise r.err(key, f"must be a list of {MIN_ROTORS} to {MAX_ROTORS} rows [x, y] (m), got "
+                         f"{len(v) if isinstance(v, list) else repr(v)}{' rows' if isinstance(v, list) else ''}")
+    rows = []
+    for i, row in enumerate(v):
+        if (not isinstance(row, list) or len(row) != 2
+                or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(_float(x))
+                       for x in row)):
+            raise r.err(f"{key}[{i}]", f"must be a row [x, y] of two finite numbers (m), got {row!r}")
+        if max(abs(float(x)) for x in row) > MAX_POSITION:
+            raise r.err(f"{key}[{i}]", f"must be at most {MAX_POSITION:g} m from the centre of mass, got {row!r}")
+        rows.append((float(row[0]), float(row[1])))
+    for i in range(len(rows)):
+        for j in range(i):
+            if rows[i] == rows[j]:
+                raise r.err(f"{key}[{i}]", f"equals positions[{j}] = {list(rows[j])}; rule: the rotors are at "
+                                           f"distinct places")
+    return tuple(rows)
+
+
 def _rotors(r: _Reader, vehicle_sec) -> Rotors:
-    """``[vehicle.rotors]`` (that the airframe can hover and is physical: the parameter rules, _check_vehicle)."""
+    """``[vehicle.rotors]`` (that the airframe can hover and is physical: the parameter rules, _check_vehicle).
+
+    The geometry is ``layout`` and ``arm`` (four rotors, '+' or 'x') or ``positions`` (n rows [x, y]); ``spin``
+    has one entry per rotor."""
     name = "vehicle.rotors"
-    s = r.section(name, ("layout", "arm", "thrust_min", "c_tau_f", "spin", "time_constant"),
-                  optional=("thrust_max", "k_f", "omega_max"), data=vehicle_sec)
-    layout = r.choice(s, name, "layout", tuple(LAYOUT_ANGLES_DEG))
-    arm = r.number(s, name, "arm")
+    s = r.section(name, ("thrust_min", "c_tau_f", "spin", "time_constant"),
+                  optional=("layout", "arm", "positions", "thrust_max", "k_f", "omega_max", "k_d", "k_z"),
+                  data=vehicle_sec)
+    if "positions" in s:
+        for k in ("layout", "arm"):
+            if k in s:
+                raise r.err(f"{name}.{k}", "give layout and arm, or positions, not both")
+        positions, layout, arm = _positions(r, s, name), None, None
+        n = len(positions)
+    else:
+        for k in ("layout", "arm"):
+            if k not in s:
+                raise r.err(f"{name}.{k}", "missing key (or give positions = [[x1, y1], [x2, y2], ...], m)")
+        layout = r.choice(s, name, "layout", tuple(LAYOUT_ANGLES_DEG))
+        arm = r.number(s, name, "arm")
+        positions, n = None, len(LAYOUT_ANGLES_DEG[layout])
     f_min = r.number(s, name, "thrust_min", nonneg=True)
     c_tau_f = r.number(s, name, "c_tau_f")
     tau_m = r.number(s, name, "time_constant", nonneg=True)
     spin = s["spin"]
-    if (not isinstance(spin, list) or len(spin) != 4
+    if (not isinstance(spin, list) or len(spin) != n
             or any(isinstance(x, bool) or x not in (1, -1) for x in spin)):
-        raise r.err(f"{name}.spin", f"must be a list of 4 values +1 or -1, got {spin!r}")
+        raise r.err(f"{name}.spin", f"must be a list of {n} values +1 or -1 (one per rotor), got {spin!r}")
     k_f = r.number(s, name, "k_f") if "k_f" in s else None
     omega_max = r.number(s, name, "omega_max") if "omega_max" in s else None
     if omega_max is not None and k_f is None:
@@ -437,23 +499,34 @@ def _rotors(r: _Reader, vehicle_sec) -> Rotors:
         f_max = k_f * omega_max ** 2
     else:
         raise r.err(f"{name}.thrust_max", "missing key (or give k_f and omega_max)")
-    # f_min < f_max, n f_max > m g > n f_min and the geometry: the parameter rules (_check_vehicle)
-    return Rotors(layout, arm, f_min, f_max, c_tau_f, tuple(int(x) for x in spin), tau_m, k_f, omega_max)
+    drag = {k: r.number(s, name, k, nonneg=True) for k in ("k_d", "k_z") if k in s}
+    if drag and k_f is None:
+        raise r.err(f"{name}.{next(iter(drag))}", "needs k_f (N/(rad/s)^2): rotor drag is per rad/s of rotor speed")
+    # f_min < f_max, the hover thrusts and the geometry (rank, condition): the parameter rules (_check_vehicle)
+    return Rotors(layout, arm, f_min, f_max, c_tau_f, tuple(int(x) for x in spin), tau_m, k_f, omega_max, positions,
+                  **drag)
 
 
 def _practical(r: _Reader, data) -> Practical:
     name = "practical"
     keys = ("position_boundary", "error_linear", "error_margin", "s_cap", "thrust_headroom", "max_tilt_deg",
             "attitude_rate_linear", "attitude_rate_margin", "desired_input", "thrust")
-    keys += ("attitude_s_linear", "attitude_s_margin")
-    s = r.section(name, keys)
+    s = r.section(name, keys, optional=("attitude_s_linear", "attitude_s_margin", "integral_gain", "integral_limit"))
+    for k in ("attitude_s_linear", "attitude_s_margin"):
+        if k not in s:
+            raise r.err(f"{name}.{k}", "missing key")
     pr = Practical(
         r.number(s, name, "position_boundary"), r.number(s, name, "error_linear", nonneg=True),
         r.number(s, name, "error_margin"), r.number(s, name, "s_cap"),
         r.number(s, name, "thrust_headroom", nonneg=True), r.number(s, name, "max_tilt_deg"),
         r.number(s, name, "attitude_rate_linear", nonneg=True), r.number(s, name, "attitude_rate_margin"),
         r.choice(s, name, "desired_input", ("direct", "paper39")), r.choice(s, name, "thrust", ("projected", "norm")),
-        r.number(s, name, "attitude_s_linear", nonneg=True), r.number(s, name, "attitude_s_margin"))
+        r.number(s, name, "attitude_s_linear", nonneg=True), r.number(s, name, "attitude_s_margin"),
+        r.number(s, name, "integral_gain", nonneg=True) if "integral_gain" in s else 0.0,
+        r.number(s, name, "integral_limit", nonneg=True) if "integral_limit" in s else 0.0)
+    if pr.integral_gain > 0 and pr.integral_limit == 0:
+        raise r.err(f"{name}.integral_limit", "must be > 0 (m/s^2) when integral_gain > 0: the integral's anti-windup "
+                                              "bound (P10)")
     # thrust_headroom < 0.5, max_tilt in (0, 90) degrees, the collective range: the parameter rules
     return pr
 

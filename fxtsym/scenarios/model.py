@@ -23,16 +23,28 @@ T = sp.Symbol("t", real=True)
 
 @dataclass(frozen=True)
 class Rotors:
-    """``[vehicle.rotors]``: four rotors in a '+' or 'x' layout (see :mod:`fxtsym.quadrotor.rotors`)."""
-    layout: str                 # "+" | "x"
-    arm: float                  # m, distance of each rotor from the centre of mass
+    """``[vehicle.rotors]``: n >= 4 rotors, a '+' or 'x' layout or any positions (see :mod:`fxtsym.quadrotor.rotors`).
+
+    The geometry is ``layout`` and ``arm`` (four rotors) or ``positions`` (then ``layout`` and ``arm``
+    are None); the number of rotors is ``len(spin)`` (:attr:`n`).  The limits and coefficients are per rotor.
+    """
+    layout: str | None          # "+" | "x" | None (positions given)
+    arm: float | None           # m, distance of each rotor from the centre of mass (None: positions given)
     thrust_min: float           # N, per rotor
     thrust_max: float           # N, per rotor
     c_tau_f: float              # m, drag torque per N of thrust
-    spin: tuple                 # 4 x (+1 | -1): sign of each rotor's reaction torque about +z_b
+    spin: tuple                 # n x (+1 | -1): sign of each rotor's reaction torque about +z_b
     time_constant: float        # s, first-order motor lag of the rotor thrust (0: none)
     k_f: float | None = None    # N/(rad/s)^2, thrust coefficient f = k_f omega^2 (optional)
     omega_max: float | None = None   # rad/s (optional, with k_f)
+    positions: tuple | None = None   # n x (x_i, y_i), m, body frame (x forward, y left); None: layout and arm
+    k_d: float = 0.0            # N/(rad/s)/(m/s): rotor drag H_i = -k_d omega_i v_air,xy (RotorPy's k_d; 0: none)
+    k_z: float = 0.0            # N/(rad/s)/(m/s): induced inflow, thrust change -k_z omega_i v_air,z (RotorPy's k_z)
+
+    @property
+    def n(self) -> int:
+        """The number of rotors."""
+        return len(self.spin)
 
 
 @dataclass(frozen=True)
@@ -51,7 +63,7 @@ class Controller:
 
 @dataclass(frozen=True)
 class Practical:
-    """``[practical]``: the flight-ready variant's limits (P1-P9 of :mod:`fxtsym.quadrotor.practical`)."""
+    """``[practical]``: the flight-ready variant's limits (P1-P10 of :mod:`fxtsym.quadrotor.practical`)."""
     position_boundary: float    # m/s
     error_linear: float         # m
     error_margin: float         # m
@@ -64,6 +76,8 @@ class Practical:
     thrust: str                 # "projected" | "norm"
     attitude_s_linear: float = math.inf   # rad/s (P9; inf: off)
     attitude_s_margin: float = 1.0        # rad/s
+    integral_gain: float = 0.0            # 1/s (P10; 0: off)
+    integral_limit: float = 0.0           # m/s^2 (P10): bound of the integral's acceleration contribution
 
 
 @dataclass(frozen=True)

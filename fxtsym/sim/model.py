@@ -26,7 +26,7 @@ import sympy as sp
 from ..core.expressions import sympy_to_casadi
 from ..core.so3 import quat_mul
 from ..quadrotor.plant import NX, plant_rhs
-from ..quadrotor.rotors import allocation, rotor_positions
+from ..quadrotor.rotors import allocation, rotor_xy
 from ..scenarios import T, Scenario
 
 __all__ = ["reference_function", "disturbance_function", "rk4_step_function", "period_function",
@@ -85,7 +85,7 @@ def _rhs_function(scn: Scenario):
     ro = scn.vehicle.rotors
     drag = scn.simulation.wind.drag
     if ro is not None:
-        rx, ry = rotor_positions(ro.layout, ro.arm)
+        rx, ry = rotor_xy(ro)
         A = allocation(rx, ry, [sp_ * ro.c_tau_f for sp_ in ro.spin])
 
     def rhs(Z, act, d):

@@ -6,7 +6,7 @@ reference's acceleration (:mod:`.bounds`):
 
 * **thrust**: the total thrust that follows the trajectory against the disturbances,
   m |a_d + g e3 - d2| <= m sqrt(sum_i (sup|a_d,i| + sup|d2_i| + g delta_i3)^2), must be below the
-  rotors' total 4 f_max, and m (g - sup|a_d,z| - sup|d2_z|) above 4 f_min;
+  rotors' total n f_max, and m (g - sup|a_d,z| - sup|d2_z|) above n f_min;
 * **torque**, per body axis: the paper's d3 read as a torque (d3_units = "N*m" as written; for
   "rad/s^2" the torque M d3, bounded by sum_j |M_ij| sup|d3_j|) against the rotors' authority at hover
   (the largest torque about that axis alone that keeps the hover thrust, :func:`hover_authority`).
@@ -21,7 +21,7 @@ import math
 
 import sympy as sp
 
-from ..quadrotor.rotors import hover_authority, rotor_positions
+from ..quadrotor.rotors import hover_authority, rotor_xy
 from ..scenarios import T, Scenario
 from .bounds import sup_abs
 
@@ -47,19 +47,20 @@ def airframe_checks(scn: Scenario, bounds: dict) -> list[dict]:
     d2 = bounds["d2"]                      # m/s^2, proved upper ends
     need = m * math.sqrt(sum((ad[i] + d2[i] + (g if i == 2 else 0.0)) ** 2 for i in range(3)))
     low = m * (g - ad[2] - d2[2])
+    n = len(ro.spin)
     out = [
-        dict(axis="airframe", id="thrust (max)", statement="4 f_max > m |a_d + g e3 - d2| over the horizon",
-             lhs=4 * ro.thrust_max, op=">", rhs=need, held=bool(4 * ro.thrust_max > need), relied_on=True,
+        dict(axis="airframe", id="thrust (max)", statement=f"{n} f_max > m |a_d + g e3 - d2| over the horizon",
+             lhs=n * ro.thrust_max, op=">", rhs=need, held=bool(n * ro.thrust_max > need), relied_on=True,
              detail=f"sup|a_d| <= {[round(x, 6) for x in ad]} m/s^2, sup|d2| <= {[round(x, 6) for x in d2]} m/s^2",
-             reason=f"airframe: the rotors' total thrust 4 x {ro.thrust_max:g} N = {4 * ro.thrust_max:g} N is below the "
+             reason=f"airframe: the rotors' total thrust {n} x {ro.thrust_max:g} N = {n * ro.thrust_max:g} N is below the "
                     f"{need:.4g} N the trajectory and disturbances may need"),
-        dict(axis="airframe", id="thrust (min)", statement="4 f_min < m (g - sup|a_d,z| - sup|d2_z|)",
-             lhs=4 * ro.thrust_min, op="<", rhs=low, held=bool(4 * ro.thrust_min < low), relied_on=True,
+        dict(axis="airframe", id="thrust (min)", statement=f"{n} f_min < m (g - sup|a_d,z| - sup|d2_z|)",
+             lhs=n * ro.thrust_min, op="<", rhs=low, held=bool(n * ro.thrust_min < low), relied_on=True,
              detail="the collective thrust must be able to go below what the vertical motion needs",
-             reason=f"airframe: the rotors' minimum total thrust {4 * ro.thrust_min:g} N exceeds the {low:.4g} N "
+             reason=f"airframe: the rotors' minimum total thrust {n * ro.thrust_min:g} N exceeds the {low:.4g} N "
                     f"the vertical motion may need"),
     ]
-    rx, ry = rotor_positions(ro.layout, ro.arm)
+    rx, ry = rotor_xy(ro)
     auth = hover_authority(rx, ry, [s * ro.c_tau_f for s in ro.spin], ro.thrust_min, ro.thrust_max, m * g)
     if scn.disturbances.d3_units == "N*m":
         torque = [_sup(e, horizon) for e in scn.disturbances.d3]
@@ -76,7 +77,8 @@ def airframe_checks(scn: Scenario, bounds: dict) -> list[dict]:
             axis="airframe", id=f"torque {ax} ({names[ax]})",
             statement=f"{names[ax]} authority at hover > sup|d3_{ax}| read as a torque ({how})",
             lhs=a, op=">", rhs=torque[i], held=bool(a > torque[i]), relied_on=True,
-            detail=(f"layout {ro.layout!r}, arm {ro.arm:g} m, c_tau_f {ro.c_tau_f:g} m, rotor thrust "
+            detail=((f"layout {ro.layout!r}, arm {ro.arm:g} m" if ro.positions is None else
+                     f"{len(ro.spin)} rotors at positions {[list(p) for p in ro.positions]} m") + f", c_tau_f {ro.c_tau_f:g} m, rotor thrust "
                     f"[{ro.thrust_min:g}, {ro.thrust_max:g}] N, headroom at hover {auth['headroom']:.4g} N per rotor"),
             reason=(f"airframe: infeasible: the {names[ax]} authority at hover is {a:.3g} N m, below the largest "
                     f"disturbance torque sup|d3_{ax}| = {torque[i]:.3g} N m"

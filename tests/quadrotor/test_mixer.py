@@ -32,7 +32,8 @@ def mixer(layout):
     xs, ys = R.rotor_positions(layout, ARM)
     assert np.allclose(xs, geometry(layout)[0], atol=1e-15) and np.allclose(ys, geometry(layout)[1], atol=1e-15)
     T, tq = ca.SX.sym("T"), ca.SX.sym("tq", 3)
-    out = MX.prioritized_mix(T, tq, xs, ys, [s * CT for s in SPIN], FMIN, FMAX, 2e-5)
+    B = R.pseudo_inverse(xs, ys, [s * CT for s in SPIN], closed_form=True)
+    out = MX.prioritized_mix(T, tq, xs, ys, [s * CT for s in SPIN], B.T.ravel().tolist(), FMIN, FMAX, 2e-5)
     F = ca.Function("mix", [T, tq], [out[k] for k, _ in MX.MIX_OUTPUTS])
 
     def call(thrust, torque):
