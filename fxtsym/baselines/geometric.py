@@ -76,7 +76,7 @@ from ..quadrotor.desired import desired_attitude
 from ..quadrotor.rules import P as _P, Rule as _Rule
 
 __all__ = ["VARIANT", "LAYOUT", "ENVELOPE", "UNITS", "PARAM_RULES", "layout", "layout_for", "variant_of", "build_step",
-           "build_reset", "build_mix", "default_params", "params_vector"]
+           "build_reset", "build_mix", "build_mix_direct", "default_params", "params_vector"]
 
 VARIANT = "geometric"
 
@@ -272,6 +272,11 @@ def build_reset(scenario=None, precision: str = "double") -> ca.Function:
 def build_mix(scenario, precision: str = "double") -> ca.Function | None:
     """The shared mixer (:func:`fxtsym.quadrotor.controller.build_mix`) on this layout (None without rotors)."""
     return _qc.build_mix(scenario, precision, lay=layout_for(scenario))
+
+
+def build_mix_direct(scenario, precision: str = "double") -> ca.Function | None:
+    """The shared mixer's feasible case (:func:`fxtsym.quadrotor.controller.build_mix_direct`) on this layout."""
+    return _qc.build_mix_direct(scenario, precision, lay=layout_for(scenario))
 
 
 def default_params(scenario) -> dict:

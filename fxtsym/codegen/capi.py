@@ -36,7 +36,7 @@ OPTIONAL_KINDS = ("rotor_command",)
 RECORD, RECORD_VALID = "checked_params", "checked_params_valid"
 
 #: template files shipped in fxtsym/codegen/templates
-TEMPLATE_NAMES = ("fxt.h.in", "fxt.c.in", "README.md.in")
+TEMPLATE_NAMES = ("fxt.h.in", "fxt.c.in", "README.md.in", "mixer.h.in", "mixer.c.in")
 
 
 def template_files() -> list:
@@ -439,7 +439,8 @@ def render_api(structs: dict, defaults: dict, *, precision: str, scenario: str, 
         safe_doc = "    every member = 0."
     sizes = "\n".join(f"#define {s.macro} {s.size}" for s in structs.values())
     mix = kernels.get("mix")
-    mixer_decl, mixer_impl = _mixer_api(structs, precision, mix, unbounded.get("mix", ())) if mix else ("", "")
+    mixer_decl, mixer_impl = (_mixer_api(structs, precision, mix, kernels["mix_direct"], unbounded.get("mix", ()))
+                              if mix else ("", ""))
     where = {"state": ("next", "&next", "fxt__next_state"), "command": ("command", "command", C.tag)}
     step_check, step_call = _output_check("step", where, structs, unbounded.get("step", ()))
     reset_check, reset_call = _output_check("reset", where, structs, unbounded.get("reset", ()))
@@ -499,21 +500,25 @@ GROWTH_DOC = {
 }
 
 
-def _mixer_api(structs: dict, precision: str, mix, unbounded=()) -> tuple[str, str]:
-    """Declaration and definition of fxt_quav_mix / fxt_quav_mix_safe around the field-wise mixer kernel ``mix``."""
+def _mixer_api(structs: dict, precision: str, mix, direct, unbounded=()) -> tuple[str, str]:
+    """Declaration and definition of fxt_quav_mix / fxt_quav_mix_safe (templates ``mixer.h.in``, ``mixer.c.in``)
+    around the field-wise mixer kernels: ``direct`` (step 0: a command that fits as it is, with its flag) and
+    ``mix`` (the whole mixer, run only when the flag is 0)."""
     R = structs["rotor_command"]
     f_idx, _ = _field_index(R, "rotor_thrust")
     s_idx, _ = _field_index(R, "rotor_speed")
     w_idx, _ = _field_index(R, "wrench")
     sat_idx, _ = _field_index(R, "saturated")
-    sqrt = "sqrtf" if precision == "float" else "sqrt"
-    name = mix.name
+    n_rotors = dict(R.fields)["rotor_thrust"]
     cmd = dict(structs["command"].fields)
-    # the command members the kernel reads are the ones checked
+    # the command members the kernels read are the ones checked
     read = [f for k, f in mix.inputs if k == "command"]
+    read += [f for k, f in direct.inputs if k == "command" and f not in read]
     cmd_check = " + ".join(f"{_member_value('command->', f, cmd[f], i)} * FXT__ZERO"
                            for f in read for i in range(cmd[f])) or "FXT__ZERO"
-    args = kernel_args(mix, structs, {"params": "params->", "command": "command->"}, {"rotor_command": "out->"})
+    where = {"params": "params->", "command": "command->"}
+    args = kernel_args(mix, structs, where, {"rotor_command": "out->"}, indent=" " * 8)
+    direct_args = kernel_args(direct, structs, where, {"rotor_command": "out->", "feasible": "&feasible"})
     reads = ", ".join(read) or "nothing"
     out_check, out_call = _output_check("mix", {"rotor_command": ("out", "out", R.tag)}, structs, unbounded)
     out_test = (f"""
@@ -521,89 +526,11 @@ def _mixer_api(structs: dict, precision: str, mix, unbounded=()) -> tuple[str, s
         fxt_quav_mix_safe(params, out);
         return FXT_ERR_NONFINITE_OUTPUT;
     }}""" if out_check else "")
-    decl = f"""
-
-/** The mixer: the command's thrust (N) and torque (N m, body) to four rotor thrusts (N) and speeds
- *  (rad/s, 0 if params->rotor_k_f is 0), by the priority collective thrust, then roll/pitch, then
- *  yaw (README.md, "Mixer").  Every rotor thrust is within [rotor_thrust_min, rotor_thrust_max]; when
- *  nothing saturates the wrench of the rotor thrusts equals the command.  Reads only {reads}
- *  of *command*.  Returns FXT_OK; FXT_ERR_NULL; FXT_ERR_NONFINITE if a parameter or the command's {reads.replace(", ", " or ")}
- *  is NaN/Inf; FXT_ERR_PARAMS if params break a rule of fxt_quav_params_check;
- *  FXT_ERR_NONFINITE_OUTPUT (safety net).  On error *out holds the safe rotor
- *  command of fxt_quav_mix_safe. */
-int fxt_quav_mix(const fxt_quav_params *params, const fxt_quav_command *command, fxt_quav_rotor_command *out);
-
-/** The safe rotor command: hover thrust mass * gravity / 4 on every rotor (clipped to the rotor limits)
- *  when params is not NULL and finite, else 0; the speeds that give it; saturated = 1. */
-void fxt_quav_mix_safe(const fxt_quav_params *params, fxt_quav_rotor_command *out);"""
-    impl = f"""{out_check + chr(10) + chr(10) if out_check else ""}void fxt_quav_mix_safe(const fxt_quav_params *params, fxt_quav_rotor_command *out)
-{{
-    fxt_real v[FXT_QUAV_ROTOR_COMMAND_N];
-    int i;
-    if (out == NULL) {{
-        return;
-    }}
-    for (i = 0; i < FXT_QUAV_ROTOR_COMMAND_N; ++i) {{
-        v[i] = FXT__ZERO;
-    }}
-    v[{sat_idx}] = (fxt_real)1;
-    if (params != NULL) {{
-        if (fxt__params_nan(params) == FXT__ZERO && params->mass > FXT__ZERO && params->gravity > FXT__ZERO) {{
-            fxt_real hover = params->mass * params->gravity / (fxt_real)4;
-            if (hover > params->rotor_thrust_max) {{
-                hover = params->rotor_thrust_max;
-            }}
-            if (hover < params->rotor_thrust_min) {{
-                hover = params->rotor_thrust_min;
-            }}
-            if (FXT__FABS(hover) <= FXT__REAL_MAX && hover >= FXT__ZERO) {{
-                for (i = 0; i < 4; ++i) {{
-                    v[{f_idx} + i] = hover;
-                    v[{s_idx} + i] = params->rotor_k_f > FXT__ZERO ? {sqrt}(hover / params->rotor_k_f) : FXT__ZERO;
-                }}
-                v[{w_idx}] = (fxt_real)4 * hover;
-                if (!fxt__all_finite(v, FXT_QUAV_ROTOR_COMMAND_N)) {{
-                    for (i = 0; i < 4; ++i) {{
-                        v[{s_idx} + i] = FXT__ZERO;
-                    }}
-                }}
-            }}
-        }}
-    }}
-    fxt_quav_rotor_command_unpack(v, out);
-}}
-
-int fxt_quav_mix(const fxt_quav_params *params, const fxt_quav_command *command, fxt_quav_rotor_command *out)
-{{
-    /* the kernel reads the members of *params and *command and writes those of *out through pointers */
-    const fxt_real *arg[FXT__ATLEAST1({name}_SZ_ARG)];
-    fxt_real *res[FXT__ATLEAST1({name}_SZ_RES)];
-    fxt_int iw[FXT__ATLEAST1({name}_SZ_IW)];
-    fxt_real w[FXT__ATLEAST1({name}_SZ_W)];
-    if (out == NULL) {{
-        return FXT_ERR_NULL;
-    }}
-    if (params == NULL || command == NULL) {{
-        fxt_quav_mix_safe(params, out);
-        return FXT_ERR_NULL;
-    }}
-    if (!(fxt__params_nan(params) + {cmd_check} == FXT__ZERO)) {{
-        fxt_quav_mix_safe(params, out);
-        return FXT_ERR_NONFINITE;
-    }}
-    if (fxt__params_rule(params) >= 0) {{
-        fxt_quav_mix_safe(params, out);
-        return FXT_ERR_PARAMS;
-    }}
-{args}
-    if ({name}(arg, res, iw, w, 0) != 0) {{
-        fxt_quav_mix_safe(params, out);
-        return FXT_ERR_KERNEL;
-    }}{out_test}
-    return FXT_OK;
-}}
-
-"""
+    decl = render_template("mixer.h.in", n_rotors=n_rotors, reads=reads, reads_or=reads.replace(", ", " or "))
+    impl = render_template("mixer.c.in", out_check=out_check + "\n\n" if out_check else "", sat_idx=sat_idx,
+                           f_idx=f_idx, s_idx=s_idx, w_idx=w_idx, sqrt="sqrtf" if precision == "float" else "sqrt",
+                           full=mix.name, direct=direct.name, cmd_check=cmd_check, args=args,
+                           direct_args=direct_args, out_test=out_test)
     return decl, impl
 
 

@@ -41,6 +41,7 @@ import casadi as ca
 
 from .. import __version__
 from ..core.errors import InputError
+from ..quadrotor import controller as quadrotor_controller
 from ..quadrotor import conventions
 from . import capi, emit, ranges
 from .fields import field_kernel
@@ -61,6 +62,7 @@ STEP_CORE_NAME = "fxt_quav_step_core_kernel"
 CONSTANTS_NAME = "fxt_quav_step_constants_kernel"
 RESET_CORE_NAME = "fxt_quav_reset_core_kernel"
 MIX_CORE_NAME = "fxt_quav_mix_core_kernel"
+MIX_DIRECT_NAME = "fxt_quav_mix_direct_kernel"
 STEP_IO = (("params", "state", "setpoint", "meas", "dt"), ("state_next", "command"))
 CORE_IO = (("params", "state", "setpoint", "meas", "dt", "constants"), ("state_next", "command"))
 CONSTANTS_IO = (("params", "dt"), ("constants",))
@@ -198,6 +200,11 @@ def plan(scenario_path=None, *, controller=None, extra_functions=None) -> Plan:
             _check_io(mix, MIX_IO, sizes, "mixer function")
             vector.append(_renamed(mix, MIX_NAME))
             kernels["mix"] = field_kernel(mix, MIX_CORE_NAME, ("params", "command"), ("rotor_command",), structs)
+            direct = (controller.build_mix_direct(sc, prec) if hasattr(controller, "build_mix_direct") else
+                      quadrotor_controller.build_mix_direct(sc, prec, lay=lay))
+            _check_io(direct, (MIX_IO[0], MIX_IO[1] + ("feasible",)), dict(sizes, feasible=1), "mixer's direct function")
+            kernels["mix_direct"] = field_kernel(direct, MIX_DIRECT_NAME, ("params", "command"), ("rotor_command", None),
+                                                 structs)
         extra = list((extra_functions or {}).get(prec, ()))
         fs = scalars + extra
         # the other position law, for comparisons on the Python side only

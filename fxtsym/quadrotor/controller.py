@@ -55,7 +55,8 @@ from ..core.so3 import quat_normalize, quat_to_rot
 from . import attitude, desired, differentiator, mixer, position, practical
 
 __all__ = ["LAYOUT", "VARIANTS", "ROTOR_PARAMS", "ROTOR_COMMAND", "CONSTANT_KEYS", "CACHE_RANGE", "layout", "layout_for",
-           "variant_of", "size", "build_step", "build_step_parts", "build_reset", "build_mix", "step_constants",
+           "variant_of", "size", "build_step", "build_step_parts", "build_reset", "build_mix", "build_mix_direct",
+           "step_constants",
            "time_step", "default_params", "params_vector", "rotor_param_values", "rotor_params",
            "unpack", "pack"]
 
@@ -410,21 +411,44 @@ def build_reset(scenario=None, precision: str = "double") -> ca.Function:
     return ca.Function("quav_reset", [p], [x], ["params"], ["state"])
 
 
-def build_mix(scenario, precision: str = "double", lay: dict | None = None) -> ca.Function | None:
-    """``quav_mix(params, command) -> rotor_command``: the mixer (:mod:`.mixer`) applied to the command's
-    thrust and torque, for a scenario with rotors (None without rotors).  ``lay`` (default
-    :func:`layout_for`) is the vector layout, for another controller module with the same rotor fields."""
-    del precision                          # the mixer has no transcendental function: one form for both
+def _mix_inputs(scenario, lay):
     lay = layout_for(scenario) if lay is None else lay
     if "rotor_command" not in lay:
         return None
     p = ca.SX.sym("params", size("params", lay))
     c = ca.SX.sym("command", size("command", lay))
     P, Cm = unpack("params", p, lay), unpack("command", c, lay)
-    out = mixer.prioritized_mix(Cm["thrust"], Cm["torque"], P["rotor_x"], P["rotor_y"], P["rotor_yaw"],
-                                P["rotor_pinv"], P["rotor_thrust_min"], P["rotor_thrust_max"], P["rotor_k_f"])
+    args = (Cm["thrust"], Cm["torque"], P["rotor_x"], P["rotor_y"], P["rotor_yaw"], P["rotor_pinv"],
+            P["rotor_thrust_min"], P["rotor_thrust_max"], P["rotor_k_f"])
+    return lay, p, c, args
+
+
+def build_mix(scenario, precision: str = "double", lay: dict | None = None) -> ca.Function | None:
+    """``quav_mix(params, command) -> rotor_command``: the mixer (:mod:`.mixer`) applied to the command's
+    thrust and torque, for a scenario with rotors (None without rotors).  ``lay`` (default
+    :func:`layout_for`) is the vector layout, for another controller module with the same rotor fields."""
+    del precision                          # the mixer has no transcendental function: one form for both
+    got = _mix_inputs(scenario, lay)
+    if got is None:
+        return None
+    lay, p, c, args = got
+    out = mixer.prioritized_mix(*args)
     return ca.Function("quav_mix", [p, c], [pack("rotor_command", out, lay)], ["params", "command"],
                        ["rotor_command"], {"cse": True})
+
+
+def build_mix_direct(scenario, precision: str = "double", lay: dict | None = None) -> ca.Function | None:
+    """``quav_mix_direct(params, command) -> (rotor_command, feasible)``: step 0 of the mixer
+    (:func:`.mixer.direct_mix`): when ``feasible`` is 1 its rotor command is :func:`build_mix`'s, bit for bit
+    (the same expressions), and the C library's ``fxt_quav_mix`` returns it without the priority stages."""
+    del precision
+    got = _mix_inputs(scenario, lay)
+    if got is None:
+        return None
+    lay, p, c, args = got
+    out, ok = mixer.direct_mix(*args)
+    return ca.Function("quav_mix_direct", [p, c], [pack("rotor_command", out, lay), ok], ["params", "command"],
+                       ["rotor_command", "feasible"], {"cse": True})
 
 
 def default_params(scenario) -> dict:

@@ -11,9 +11,14 @@ so that A f = (t, s_rp tau_x, s_rp tau_y, s_yaw tau_z) exactly.  For the '+' and
 and a change of t is the common shift of all rotors.  A torque part p is *feasible* when some
 collective thrust t fits it: L(p) <= U(p) with L(p) = max_i (f_min - p_i)/b_i, U(p) = min_i (f_max - p_i)/b_i
 (for b_i = 1/n: the spread max_i p_i - min_i p_i is at most the room f_max - f_min).  First
-T = clamp(T_cmd, L(0), U(0)), the thrust range with no torque.  Priority: collective thrust and
-roll/pitch before yaw.
+T = clamp(T_cmd, n f_min, n f_max): the sums of rotor thrusts in the box (sum_i b_i = 1 and the torque
+columns of B sum to 0, so sum_i f_i = t; this clamp never changes a command the rotors can make).
+Priority: collective thrust and roll/pitch before yaw.
 
+0. **Feasible: nothing to do.**  When the command itself fits -- T_cmd in [n f_min, n f_max] and every
+   f_i = T_cmd b_i + (c_i + y_i) in [f_min, f_max] -- the result is these f (:func:`direct_mix`), and the
+   stages below are not needed: the generated ``fxt_quav_mix`` runs them only when this test fails
+   (they would give the same f to rounding: stage 1 with s_yaw = 1).
 1. **Exact when feasible, yaw reduced first.**  With t = T and s_rp = 1 (thrust and roll/pitch kept
    exactly), the yaw scales that keep every rotor in its limits form an interval [s_lo, s_hi].  If it
    meets [0, 1], s_yaw = min(1, s_hi): the largest yaw that fits.  In particular, when the command
@@ -40,7 +45,7 @@ import casadi as ca
 
 from .rotors import allocation
 
-__all__ = ["prioritized_mix", "mix_outputs", "MIX_OUTPUTS", "TORQUE_ENVELOPE"]
+__all__ = ["prioritized_mix", "direct_mix", "mix_outputs", "MIX_OUTPUTS", "TORQUE_ENVELOPE"]
 
 #: input conditioning: the torque is clamped to +-TORQUE_ENVELOPE (N m) per axis before mixing (far
 #: beyond any rotor's authority, so it never changes a result; it keeps every float intermediate finite)
@@ -75,6 +80,39 @@ def _numel(x) -> int:
     return x.numel() if hasattr(x, "numel") else len(x)
 
 
+def _outputs(f, clip, s_rp, s_yaw, rx, ry, ryaw, thrust, k_f, tiny):
+    """The outputs of :func:`mix_outputs` for rotor thrusts f, the thrust clipped and the scales."""
+    n = f.numel()
+    wrench = allocation(rx, ry, ryaw) @ f
+    speed = ca.if_else(k_f > 0, ca.sqrt(ca.fmax(f, 0.0) / ca.fmax(k_f, tiny)), ca.DM.zeros(n))
+    changed = (ca.fabs(clip) > 1e-5 * ca.fmax(1.0, ca.fabs(thrust))) + (s_rp < 1.0) + (s_yaw < 1.0)
+    return {"rotor_thrust": f, "rotor_speed": speed, "wrench": wrench, "thrust_clip": clip,
+            "roll_pitch_scale": s_rp, "yaw_scale": s_yaw, "saturated": ca.if_else(changed > 0, 1.0, 0.0)}
+
+
+def _parts(thrust, torque, pinv, n, tiny):
+    b = [ca.fmax(pinv[i], tiny) for i in range(n)]          # b_i > 0 by the rules; fmax keeps x/b_i finite
+    torque = ca.fmin(ca.fmax(torque, -TORQUE_ENVELOPE), TORQUE_ENVELOPE)
+    c = [pinv[n + i] * torque[0] + pinv[2 * n + i] * torque[1] for i in range(n)]
+    y = [pinv[3 * n + i] * torque[2] for i in range(n)]
+    return b, c, y
+
+
+def direct_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny=1e-12):
+    """Step 0 of the module docstring: (outputs, feasible) with f = B (T_cmd, tau) and feasible = 1 when the
+    command fits the rotors as it is (then the outputs are those of :func:`prioritized_mix`)."""
+    n = _numel(rx)
+    b, c, y = _parts(thrust, torque, pinv, n, tiny)
+    raw = [thrust * b[i] + (c[i] + y[i]) for i in range(n)]
+    ok = (thrust >= n * f_min) * (thrust <= n * f_max)
+    for i in range(n):
+        ok = ok * (raw[i] >= f_min) * (raw[i] <= f_max)
+    # the clamp is the identity when feasible; it bounds the outputs for the interval analysis of the C
+    f = ca.vertcat(*[ca.fmin(ca.fmax(r, f_min), f_max) for r in raw])
+    one = ca.SX(1.0)
+    return _outputs(f, ca.SX(0.0), one, one, rx, ry, ryaw, thrust, k_f, tiny), ok
+
+
 def prioritized_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny=1e-12, big=1e30):
     """The mixer of the module docstring.  Returns a dict of the outputs :func:`mix_outputs` (SX).
 
@@ -84,10 +122,7 @@ def prioritized_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny=
     ``saturated`` is 1 when the command was changed (thrust clipped or shifted, or a torque scaled), else 0.
     """
     n = _numel(rx)
-    b = [ca.fmax(pinv[i], tiny) for i in range(n)]          # b_i > 0 by the rules; fmax keeps x/b_i finite
-    torque = ca.fmin(ca.fmax(torque, -TORQUE_ENVELOPE), TORQUE_ENVELOPE)
-    c = [pinv[n + i] * torque[0] + pinv[2 * n + i] * torque[1] for i in range(n)]
-    y = [pinv[3 * n + i] * torque[2] for i in range(n)]
+    b, c, y = _parts(thrust, torque, pinv, n, tiny)
 
     def lower(p):            # L(p): the least collective thrust that keeps every rotor >= f_min
         return _max([(f_min - p[i]) / b[i] for i in range(n)])
@@ -108,7 +143,7 @@ def prioritized_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny=
         return _min(bounds)
 
     zero = [0.0] * n
-    T = ca.fmin(ca.fmax(thrust, lower(zero)), upper(zero))
+    T = ca.fmin(ca.fmax(thrust, n * f_min), n * f_max)
 
     # 1. yaw interval with thrust and roll/pitch kept exactly
     los, his = [], []
@@ -138,9 +173,6 @@ def prioritized_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny=
     lo, hi = lower(part), upper(part)
     t = ca.if_else(exact_fit, T, ca.fmin(ca.fmax(T, lo), ca.fmax(lo, hi)))
     f = ca.vertcat(*[ca.fmin(ca.fmax(t * b[i] + part[i], f_min), f_max) for i in range(n)])
-    wrench = allocation(rx, ry, ryaw) @ f
-    speed = ca.if_else(k_f > 0, ca.sqrt(ca.fmax(f, 0.0) / ca.fmax(k_f, tiny)), ca.DM.zeros(n))
-    clip = thrust - t
-    changed = (ca.fabs(clip) > 1e-5 * ca.fmax(1.0, ca.fabs(thrust))) + (s_rp < 1.0) + (s_yaw < 1.0)
-    return {"rotor_thrust": f, "rotor_speed": speed, "wrench": wrench, "thrust_clip": clip,
-            "roll_pitch_scale": s_rp, "yaw_scale": s_yaw, "saturated": ca.if_else(changed > 0, 1.0, 0.0)}
+    staged = _outputs(f, thrust - t, s_rp, s_yaw, rx, ry, ryaw, thrust, k_f, tiny)
+    direct, ok = direct_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny)
+    return {k: ca.if_else(ok, direct[k], staged[k]) for k in staged}

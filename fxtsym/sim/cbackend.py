@@ -32,7 +32,7 @@ import numpy as np
 from ..codegen.native import build_library, load_library
 from ..core.errors import InputError
 from .artifacts import Artifacts
-from .model import ND, NNOISE, disturbance_function, measure_function, reference_function, rk4_step_function
+from .model import ND, NNOISE, act_size, disturbance_function, measure_function, reference_function, rk4_step_function
 
 __all__ = ["CRollout", "rollout_sources", "plant_key", "plant_key_of_values", "clear_library_cache", "CFLAGS"]
 
@@ -50,6 +50,7 @@ _ROLLOUT_C = r"""
 #define ND %(nd)d
 #define NNZ %(nnz)d
 #define NR %(nr)d
+#define NACT %(nact)d
 #define NLOG %(nlog)d
 #define W_RK4 %(w_rk4)d
 #define W_REF %(w_ref)d
@@ -89,7 +90,7 @@ static void scale_disturbance(double *d, double dscale) {
 static int rollout(const double *pvec, double *xc, double *xp, double t0, long k0, double dt, double h, int nsub,
                    int n, const double *noise, double *log, int *status, double dscale) {
   fxt_quav_params P; fxt_quav_state S; fxt_quav_setpoint R; fxt_quav_measurement Y; fxt_quav_command U;
-  double spv[FXT_QUAV_SETPOINT_N], cmdv[FXT_QUAV_COMMAND_N], d1[3], xn[NX], act[4], yv[FXT_QUAV_MEASUREMENT_N];
+  double spv[FXT_QUAV_SETPOINT_N], cmdv[FXT_QUAV_COMMAND_N], d1[3], xn[NX], act[NACT], yv[FXT_QUAV_MEASUREMENT_N];
   double da[ND], dm[ND], db[ND], nz0[NNZ];
 #if NR > 0
   fxt_quav_rotor_command RC; double rcv[NR + 1];
@@ -122,7 +123,7 @@ static int rollout(const double *pvec, double *xc, double *xp, double t0, long k
     fxt_quav_mix(&P, &U, &RC);
     fxt_quav_rotor_command_pack(&RC, rcv);
     memcpy(row + 4 + NX + FXT_QUAV_COMMAND_N + FXT_QUAV_SETPOINT_N, rcv, NR * sizeof(double));
-    memcpy(act, rcv, 4 * sizeof(double));
+    memcpy(act, rcv, NACT * sizeof(double));
 #else
     act[0] = U.thrust; act[1] = U.torque[0]; act[2] = U.torque[1]; act[3] = U.torque[2];
 #endif
@@ -203,7 +204,8 @@ def rollout_sources(scn, art: Artifacts, lay) -> dict:
         kernels, sizes = _kernels_source(scn, Path(td))
     files = dict(kernels)
     files["fxtsim.h"] = _HEADER
-    files["rollout.c"] = _ROLLOUT_C % dict(nx=lay.nx, nd=ND, nnz=NNOISE, nr=lay.nr, nlog=lay.width, **sizes)
+    files["rollout.c"] = _ROLLOUT_C % dict(nx=lay.nx, nd=ND, nnz=NNOISE, nr=lay.nr, nact=act_size(scn), nlog=lay.width,
+                                           **sizes)
     for src in sorted(cdir.glob("*.[ch]")):
         files[src.name] = art.read_text(src)
     return files

@@ -113,7 +113,7 @@ class SimResult:
     status: np.ndarray = field(default=None)   # (n,) controller status (C backend), 0 = OK
     layout: LogLayout | None = None
     rotor: np.ndarray | None = None            # (n, nr) mixer output at t_k (rotor_command), None without rotors
-    rotor_state: np.ndarray | None = None      # (n, 4) actual (lagged) rotor thrusts at t_k, None without lag
+    rotor_state: np.ndarray | None = None      # (n, rotors) actual (lagged) rotor thrusts at t_k, None without lag
     variant: str = "paper"
 
     def cmd(self, name):
@@ -150,7 +150,8 @@ def _actuation(cmd_fields, art, P, cmd, mix):
     """The actuator input of a period: the mixer's rotor thrusts, or [thrust, torque] of the command."""
     if mix is not None:
         rc = mix(P, cmd)
-        return rc[0:4], rc
+        n, _ = _offset(art.fields("rotor_command"), "rotor_speed")      # the rotor thrusts come first
+        return rc[0:n], rc
     i, _ = _offset(cmd_fields, "thrust")
     j, _ = _offset(cmd_fields, "torque")
     return ca.vertcat(cmd[i], cmd[j:j + 3]), None
@@ -358,4 +359,4 @@ def result_from_logs(logs, statuses, fl) -> SimResult:
                      wall_s=fl.wall_s, diverged=fl.diverged, message=fl.message,
                      status=np.concatenate(statuses) if statuses else np.zeros(0, int), layout=lay,
                      rotor=L[sl["rotor"]].T if lay.nr else None,
-                     rotor_state=X[:, 13:17] if lay.nx > 13 else None, variant=fl.variant)
+                     rotor_state=X[:, 13:lay.nx] if lay.nx > 13 else None, variant=fl.variant)

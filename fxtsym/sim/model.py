@@ -6,11 +6,12 @@ artifacts); the controller always comes from generated/ (see :mod:`fxtsym.sim.ar
 * ``sim_rk4(x, act, d_a, d_m, d_b, h) -> x_next``: one fixed RK4 step with the actuator input held,
   the disturbances given at the step's three times; the quaternion is renormalised after every
   step.  ``sim_period`` chains ``nsub`` of them over one control period (zero-order hold).
-* the actuator input ``act`` (4) is the wrench [thrust, torque] applied exactly (the paper's
-  assumption, no ``[vehicle.rotors]``), or, with rotors, the four commanded rotor thrusts: they are
-  clipped to [thrust_min, thrust_max] and pass a first-order lag with the motor time constant (four
-  more plant states, the actual rotor thrusts, starting at hover m g/4); the plant receives the
-  wrench A f they produce (:mod:`fxtsym.quadrotor.rotors`);
+* the actuator input ``act`` (:func:`act_size`) is the wrench [thrust, torque] applied exactly (the
+  paper's assumption, no ``[vehicle.rotors]``), or, with n rotors, the n commanded rotor thrusts: they
+  are clipped to [thrust_min, thrust_max] and pass a first-order lag with the motor time constant (n
+  more plant states, the actual rotor thrusts, starting at each rotor's hover thrust m g B_i0: m g/n
+  for the '+' and 'x' layouts); the plant receives the wrench A f they produce
+  (:mod:`fxtsym.quadrotor.rotors`, any geometry);
 * ``[simulation.wind]``: quadratic drag -drag |v - w| (v - w)/m on v', w(t) the wind velocity;
 * ``sim_reference(t) -> (setpoint, d1)``: the controller's setpoint [p_d, v_d, a_d, psi_d,
   psi_d_dot] and d1 (logged); ``sim_disturbance(t)``: [d1, d2, d3, wind] in the units of (31)-(34);
@@ -26,17 +27,17 @@ import sympy as sp
 from ..core.expressions import sympy_to_casadi
 from ..core.so3 import quat_mul
 from ..quadrotor.plant import NX, plant_rhs
-from ..quadrotor.rotors import allocation, rotor_xy
+from ..quadrotor.rotors import allocation, hover_thrusts, rotor_xy
 from ..scenarios import T, Scenario
 
 __all__ = ["reference_function", "disturbance_function", "rk4_step_function", "period_function",
-           "initial_plant_state", "measure_function", "noise_samples", "plant_size", "ND", "NNOISE", "NACT"]
+           "initial_plant_state", "measure_function", "noise_samples", "plant_size", "act_size", "ND", "NNOISE", "NACT"]
 
 #: size of the disturbance vector [d1, d2, d3, wind]
 ND = 12
 #: size of a measurement-noise sample [dp, dv, dtheta, domega]
 NNOISE = 12
-#: size of the actuator input: [thrust, torque] or four rotor thrusts
+#: size of the actuator input without rotors: [thrust, torque] (:func:`act_size`: n with n rotors)
 NACT = 4
 
 
@@ -45,9 +46,15 @@ def _lagged(scn) -> bool:
     return r is not None and r.time_constant > 0
 
 
+def act_size(scn) -> int:
+    """Size of the actuator input: 4 ([thrust, torque]) without rotors, else the number of rotors."""
+    r = scn.vehicle.rotors
+    return NACT if r is None else len(r.spin)
+
+
 def plant_size(scn) -> int:
-    """Number of plant states: 13, plus the four rotor thrusts when they lag."""
-    return NX + (4 if _lagged(scn) else 0)
+    """Number of plant states: 13, plus the n rotor thrusts when they lag."""
+    return NX + (act_size(scn) if _lagged(scn) else 0)
 
 
 def _sig(exprs, t):
@@ -84,6 +91,7 @@ def _rhs_function(scn: Scenario):
     m, g = scn.vehicle.mass, scn.vehicle.gravity
     ro = scn.vehicle.rotors
     drag = scn.simulation.wind.drag
+    n = act_size(scn)
     if ro is not None:
         rx, ry = rotor_xy(ro)
         A = allocation(rx, ry, [sp_ * ro.c_tau_f for sp_ in ro.spin])
@@ -93,7 +101,7 @@ def _rhs_function(scn: Scenario):
             thrust, torque = act[0], act[1:4]
         else:
             f_cmd = ca.fmin(ca.fmax(act, ro.thrust_min), ro.thrust_max)
-            f = Z[NX:NX + 4] if _lagged(scn) else f_cmd
+            f = Z[NX:NX + n] if _lagged(scn) else f_cmd
             W = A @ f
             thrust, torque = W[0], W[1:4]
         xdot = plant_rhs(Z[0:NX], thrust, torque, d[0:3], d[3:6], d[6:9], m, g, M)
@@ -101,7 +109,7 @@ def _rhs_function(scn: Scenario):
             v_air = Z[3:6] - d[9:12]
             xdot = ca.vertcat(xdot[0:3], xdot[3:6] - (drag / m) * ca.norm_2(v_air) * v_air, xdot[6:NX])
         if _lagged(scn):
-            xdot = ca.vertcat(xdot, (f_cmd - Z[NX:NX + 4]) / ro.time_constant)
+            xdot = ca.vertcat(xdot, (f_cmd - Z[NX:NX + n]) / ro.time_constant)
         return xdot
 
     return rhs
@@ -113,7 +121,7 @@ def rk4_step_function(scn: Scenario) -> ca.Function:
     loop evaluates them twice per step, not three times); the quaternion is renormalised afterwards."""
     nx = plant_size(scn)
     X = ca.SX.sym("x", nx)
-    act = ca.SX.sym("act", NACT)
+    act = ca.SX.sym("act", act_size(scn))
     da, dm, db = ca.SX.sym("d_a", ND), ca.SX.sym("d_m", ND), ca.SX.sym("d_b", ND)
     h = ca.SX.sym("h")
     rhs = _rhs_function(scn)
@@ -152,7 +160,7 @@ def period_function(scn: Scenario, h: float, nsub: int, scaled: bool = False) ->
     step = rk4_step_function(scn)
     dist = disturbance_function(scn, scaled)
     X = ca.MX.sym("x", plant_size(scn))
-    act = ca.MX.sym("act", NACT)
+    act = ca.MX.sym("act", act_size(scn))
     t = ca.MX.sym("t")
     k = ca.MX.sym("scale")
     extra = (k,) if scaled else ()
@@ -170,11 +178,17 @@ def period_function(scn: Scenario, h: float, nsub: int, scaled: bool = False) ->
 
 
 def initial_plant_state(scn: Scenario) -> np.ndarray:
-    """[p, v, q, omega] of ``[initial]``, plus the rotor thrusts at hover (m g/4) when they lag."""
+    """[p, v, q, omega] of ``[initial]``, plus the rotor thrusts at hover (m g B_i0, m g/n for the '+' and 'x'
+    layouts) when they lag."""
     i = scn.initial
     x = [i.p, i.v, i.q, i.omega]
     if _lagged(scn):
-        x.append([scn.vehicle.mass * scn.vehicle.gravity / 4] * 4)
+        ro = scn.vehicle.rotors
+        rx, ry = rotor_xy(ro)
+        if ro.positions is None:
+            x.append([scn.vehicle.mass * scn.vehicle.gravity / len(ro.spin)] * len(ro.spin))
+        else:
+            x.append(hover_thrusts(rx, ry, [s * ro.c_tau_f for s in ro.spin], scn.vehicle.mass * scn.vehicle.gravity))
     return np.concatenate(x).astype(float)
 
 

@@ -1,4 +1,8 @@
-"""The mixer: a commanded wrench (thrust, torque) to rotor thrusts, with a stated priority (not in the paper).
+"""REFERENCE, frozen: fxtsym/quadrotor/mixer.py as it was at commit 1e7062e (the four-rotor mixer before issue 18),
+with the two functions of fxtsym/quadrotor/rotors.py it used copied in below.  tests/quadrotor/test_mixer_nrotor.py
+checks that the n-rotor mixer gives its results, to rounding, on the '+' and 'x' layouts.  Do not edit.
+
+The mixer: a commanded wrench (thrust, torque) to rotor thrusts, with a stated priority (not in the paper).
 
 :func:`prioritized_mix` is the one definition; the generated ``fxt_quav_mix`` and the wrench limit
 of the practical variant (P8) both call it.  With n = 4 rotors, thrust limits [f_min, f_max] per
@@ -27,7 +31,20 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .rotors import N_ROTORS, allocation, allocation_inverse
+N_ROTORS = 4
+
+
+def allocation(rx, ry, ryaw):
+    """The 4x4 allocation matrix A (CasADi SX or DM) from rotor x, y and yaw coefficients k_i."""
+    rows = [[1, 1, 1, 1], [ry[i] for i in range(4)], [-rx[i] for i in range(4)], [ryaw[i] for i in range(4)]]
+    return ca.vertcat(*[ca.horzcat(*r) for r in rows])
+
+
+def allocation_inverse(rx, ry, ryaw):
+    """A^-1 = A' diag(1/|row_j|^2) for the orthogonal-row allocations of the '+' and 'x' layouts."""
+    A = allocation(rx, ry, ryaw)
+    n2 = [ca.sumsqr(A[j, :]) for j in range(4)]
+    return ca.horzcat(*[A[j, :].T / n2[j] for j in range(4)])
 
 __all__ = ["prioritized_mix", "MIX_OUTPUTS", "TORQUE_ENVELOPE"]
 
