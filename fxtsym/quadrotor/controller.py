@@ -144,6 +144,7 @@ def layout(variant: str = "paper", rotors: bool | int = False) -> dict:
     out = {k: list(v) for k, v in LAYOUT.items()}
     if variant == "practical":
         out["params"] += list(practical.PARAMS)
+        out["state"] += list(practical.STATE)
         out["command"] += [("demand", 4)]
         rotors = rotors or True
     if rotors:
@@ -200,6 +201,7 @@ ENVELOPE = {
     "u_f": (-1e4, 1e4), "z0": (-1e4, 1e4), "z1": (-1e3, 1e3), "omega_d_prev": (-1e4, 1e4),
     "omega_d_dot": (-1e8, 1e8), "u0": (-1e4, 1e4), "omega_d": (-1e4, 1e4),
     "t_lo": (-1e3, 1e3),        # |t_lo| <= ulp(t)/2, at most 32 s in float at the top of t's range
+    "integral": (-1e4, 1e4),    # P10's state (then clamped to +-integral_limit)
 }
 
 
@@ -281,7 +283,8 @@ def _step_expressions(P, X, SP, Y, dt, law, B, variant="paper", lay=None, consta
     if practical_:
         u0, s = position.position_law(e_p, e_p_dot, SP["a_d"], t, _Gains(P), P["K_s"], P["gravity"], B,
                                       practical.position_shaping(P, B))
-        u0 = practical.limit_acceleration(_clamp(u0, "u0"), P)                                  # P4
+        xi = practical.integral_term(_clamp(X["integral"], "integral"), P)                        # P10
+        u0 = practical.limit_acceleration(_clamp(u0 - xi, "u0"), P)                             # P4
     else:
         law_fn = {"derived": position.position_law, "paper44": position.position_law_paper44}[law]
         u0, s = law_fn(e_p, e_p_dot, SP["a_d"], t, _Gains(P), P["K_s"], P["gravity"], B)
@@ -315,10 +318,14 @@ def _step_expressions(P, X, SP, Y, dt, law, B, variant="paper", lay=None, consta
     z0n, z1n = differentiator.differentiator_step(z0, z1, e_p, known, dt, P["diff_L"], P["diff_lambda0"],
                                                   P["diff_lambda1"])
     t_next, t_lo_next = time_step(t, X["t_lo"], dt)
+    if practical_:
+        extra_state = {"integral": practical.integral_step(xi, s, dt, P)}                         # P10
+    else:
+        extra_state = {}
     state_next = pack("state", {
         "t": t_next, "t_lo": t_lo_next, "u_f": desired.filter_step(u_f, u, decay), "z0": z0n, "z1": z1n,
         "omega_d_prev": omega_d, "omega_d_dot": omega_d_dot,
-        "cache_key": _constant_key(P, dt_in), "cache": constants, "initialized": 1,
+        "cache_key": _constant_key(P, dt_in), "cache": constants, "initialized": 1, **extra_state,
     }, lay)
     command = pack("command", {
         "thrust": thrust, "torque": torque, "s": s, "s_omega": s_omega, "e_p": e_p, "e_v": e_v,
@@ -407,7 +414,7 @@ def build_reset(scenario=None, precision: str = "double") -> ca.Function:
     x = pack("state", {"t": 0, "t_lo": 0, "u_f": ca.vertcat(0, 0, P["gravity"]), "z0": ca.DM.zeros(3),
                        "z1": ca.DM.zeros(3), "omega_d_prev": ca.DM.zeros(3), "omega_d_dot": ca.DM.zeros(3),
                        "cache_key": ca.DM.zeros(sz["cache_key"]), "cache": ca.DM.ones(sz["cache"]) * (CACHE_RANGE[0] - 1.0),
-                       "initialized": 0}, lay)
+                       "initialized": 0, **({"integral": ca.DM.zeros(3)} if "integral" in sz else {})}, lay)
     return ca.Function("quav_reset", [p], [x], ["params"], ["state"])
 
 

@@ -5,7 +5,7 @@ thrust and the desired rate omega_d, switch at the control rate; tau and h grow 
 large errors; the torque it asks for exceeds what four rotors can give by two orders of magnitude.
 This module defines what replaces what.  Each deviation is configurable in the scenario
 (``[practical]``) and is the identity wherever its limit is not active, so that inside that region
-the law is exactly the paper's:
+the law is exactly the paper's (P10 adds a term, off by default):
 
 =====  =======================================================  ===============================================
  id    deviation                                                where it is the paper's law exactly
@@ -34,7 +34,20 @@ the law is exactly the paper's:
        region ``attitude_s_linear``, margin ``..._margin``):
        the reaching torque K0 tau(.) stays near the rotors'
        authority instead of growing like |s_omega|^2.7
+ P10   u0 -> u0 - xi: integral action on the sliding variable    ``integral_gain`` = 0 (the default: xi stays 0);
+       s of (14), xi' = k_I^2 clamp(s, -s_cap, s_cap), |xi_i|     otherwise the paper's law (with P1-P9) plus
+       <= ``integral_limit`` (anti-windup: the state is clamped,  that term, everywhere
+       and s only as far as P3's cap); k_I = ``integral_gain``
 =====  =======================================================  ===============================================
+
+Why (P10): the law has no integral action, so a constant disturbance the switching term rejects only
+inside its boundary layer (P1), or a controller mass off from the plant's (the thrust m_c (u0 . z_b)
+gives the acceleration (m_c/m) u0), leaves a steady error: inside the layer s' = -a s + d for a
+residual constant acceleration d, and s settles at d/a, e_p at about tau^-1(d/(a beta)).  With
+xi' = k_I^2 s and u0 - xi the loop on s is s'' + a s' + k_I^2 s = 0 (a PI on s; natural frequency
+k_I, stable for every k_I > 0), so s -> 0, e_p -> 0 and xi -> d: a -30% mass error needs
+xi_z = g (1/0.7 - 1) = 4.2 m/s^2, which sets the size of ``integral_limit`` with the wind's.  The
+integral state starts at 0 at reset.
 
 Why (P5, P6): (39) rotates the desired thrust direction by the attitude error, so after a large
 tilt the desired attitude turns away from upright instead of back to it; m |u| pushes with full
@@ -53,7 +66,7 @@ from ..core.limits import boundary_layer, clip_norm, soft_saturation, soft_satur
 from .mixer import prioritized_mix
 
 __all__ = ["position_shaping", "limit_acceleration", "collective_range", "attitude_surface", "attitude_reach",
-           "feasible_wrench",
+           "feasible_wrench", "integral_term", "integral_step", "STATE",
            "PARAMS", "UNITS"]
 
 #: the practical variant's parameters (LAYOUT order; appended to the paper's) with their units
@@ -63,7 +76,10 @@ PARAMS = (
     ("use_eq39", 1), ("thrust_norm", 1), ("attitude_s_linear", 1), ("attitude_s_margin", 1),
     ("integral_gain", 1), ("integral_limit", 1),
 )
+#: the practical variant's state (LAYOUT order; appended to the paper's)
+STATE = (("integral", 3),)
 UNITS = {
+    "integral": "m/s^2, the integral action's acceleration xi (P10), subtracted from u0",
     "position_boundary": "m/s, boundary layer of sign(s) in (20) (P1)",
     "error_linear": "m, |e_p,i| up to which (14), (20) use e_p unchanged (P2)",
     "error_margin": "m, smooth saturation margin beyond error_linear (P2)",
@@ -128,6 +144,21 @@ def thrust_command(u, u0, R_b, P):
     lo, hi = collective_range(P)
     projected = ca.fmin(ca.fmax(P["mass"] * ca.dot(u0, R_b[:, 2]), lo), hi)
     return ca.if_else(P["thrust_norm"] > 0.5, P["mass"] * ca.norm_2(u), projected)
+
+
+def integral_term(xi, P):
+    """P10: the integral's acceleration contribution (m/s^2), the state xi clamped to +-integral_limit (it is
+    subtracted from u0 before P4)."""
+    lim = P["integral_limit"]
+    return ca.fmin(ca.fmax(xi, -lim), lim)
+
+
+def integral_step(xi, s, dt, P):
+    """P10: xi after one step of xi' = k_I^2 clamp(s, -s_cap, s_cap) (forward Euler), clamped to +-integral_limit;
+    k_I = ``integral_gain`` (0: xi stays 0), s_cap of P3."""
+    k, cap = P["integral_gain"], P["s_cap"]
+    rate = k * k * ca.fmin(ca.fmax(s, -cap), cap)
+    return integral_term(integral_term(xi, P) + dt * rate, P)
 
 
 def attitude_surface(P):
