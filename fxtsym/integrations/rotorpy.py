@@ -87,12 +87,15 @@ def quad_params_from_scenario(scn, *, k_f: float | None = None) -> dict:
     cannot express: use :class:`ScenarioMultirotor`, which then sets the rotor speeds to the command).
     Without rotors: a placeholder rotor set, for :class:`ScenarioMultirotor` with ``ideal=True`` only
     (``quad_params["fxtsym_rotors"]`` says so).  Parasitic drag: the scenario's wind drag (isotropic, so
-    RotorPy's body-frame drag equals fxtsym's); RotorPy's rotor aerodynamics (:data:`NO_AERO_KEYS`) 0."""
+    RotorPy's body-frame drag equals fxtsym's); rotor drag ``k_d`` and induced inflow ``k_z``: the scenario's
+    ``vehicle.rotors.k_d``, ``k_z`` (0 unless given; fxtsym's own simulator does not model them); ``k_h``,
+    ``k_flap`` 0.  Any number of rotors (``num_rotors`` = n)."""
     v = scn.vehicle
     J = np.array(v.inertia, dtype=float)
     drag = float(scn.simulation.wind.drag)
     qp = {"mass": float(v.mass), "Ixx": J[0, 0], "Iyy": J[1, 1], "Izz": J[2, 2], "Ixy": J[0, 1], "Ixz": J[0, 2],
-          "Iyz": J[1, 2], "num_rotors": 4, "c_Dx": drag, "c_Dy": drag, "c_Dz": drag,
+          "Iyz": J[1, 2], "num_rotors": 4 if v.rotors is None else len(v.rotors.spin), "c_Dx": drag, "c_Dy": drag,
+          "c_Dz": drag,
           **{k: 0.0 for k in NO_AERO_KEYS}, "motor_noise_std": 0.0}
     if v.rotors is None:
         arm = 0.25
@@ -109,21 +112,22 @@ def quad_params_from_scenario(scn, *, k_f: float | None = None) -> dict:
         raise InputError(f"scenario {scn.name!r}: RotorPy's rotor model needs the thrust coefficient (k_eta); rule: "
                          f"give vehicle.rotors.k_f (N/(rad/s)^2) in the scenario, or k_f=...")
     w_max = r.omega_max if r.omega_max is not None else math.sqrt(r.thrust_max / kf)
-    qp.update(rotor_pos={f"r{i + 1}": np.array([xs[i], ys[i], 0.0]) for i in range(4)},
+    qp.update(rotor_pos={f"r{i + 1}": np.array([xs[i], ys[i], 0.0]) for i in range(len(xs))},
               rotor_directions=np.array(r.spin, dtype=int), k_eta=float(kf), k_m=float(r.c_tau_f * kf),
               tau_m=float(r.time_constant), rotor_speed_min=math.sqrt(r.thrust_min / kf),
-              rotor_speed_max=float(w_max), fxtsym_rotors="scenario")
+              rotor_speed_max=float(w_max), fxtsym_rotors="scenario",
+              k_d=float(r.k_d), k_z=float(r.k_z))                # rotor drag (RotorPy's), 0 unless given
     return qp
 
 
 def rotor_order(quad_params, rotor_x, rotor_y, tol: float = 1e-6) -> list:
     """perm with RotorPy rotor j = fxtsym rotor perm[j]: the rotors matched by position (x, y) in the body frame.
 
-    InputError if RotorPy's rotors are not the same four positions (relative ``tol`` of the arm)."""
+    InputError if RotorPy's rotors are not the same positions (relative ``tol`` of the arm)."""
     pos = [np.asarray(p, dtype=float)[:2] for p in quad_params["rotor_pos"].values()]
     ours = np.column_stack([rotor_x, rotor_y])
-    if len(pos) != 4:
-        raise InputError(f"quad_params has {len(pos)} rotors; rule: 4 (fxtsym's mixer and RotorPy's Multirotor)")
+    if len(pos) != len(ours):
+        raise InputError(f"quad_params has {len(pos)} rotors, the controller {len(ours)}; rule: the same airframe")
     scale = max(float(np.abs(ours).max()), 1e-12)
     perm = []
     for j, pj in enumerate(pos):
@@ -222,10 +226,19 @@ def initial_state(scn, quad_params) -> dict:
     """RotorPy's ``initial_state`` for the scenario's ``[initial]``: rotors at the hover speed (RotorPy's default
     is the Crazyflie's 1788.53 rad/s, a thrust kick on any other airframe)."""
     i = scn.initial
-    w_h = math.sqrt(scn.vehicle.mass * scn.vehicle.gravity / (4 * quad_params["k_eta"]))
+    r = scn.vehicle.rotors
+    n = 4 if r is None else len(r.spin)
+    weight = scn.vehicle.mass * scn.vehicle.gravity
+    if r is None or r.positions is None:
+        w_h = np.full(n, math.sqrt(weight / (n * quad_params["k_eta"])))
+    else:
+        from ..quadrotor.rotors import hover_thrusts, rotor_xy
+        xs, ys = rotor_xy(r)
+        w_h = np.sqrt(np.maximum(hover_thrusts(xs, ys, [s * r.c_tau_f for s in r.spin], weight), 0.0)
+                      / quad_params["k_eta"])
     q = np.array(i.q, dtype=float)
     return {"x": np.array(i.p, dtype=float), "v": np.array(i.v, dtype=float), "q": np.array([q[1], q[2], q[3], q[0]]),
-            "w": np.array(i.omega, dtype=float), "wind": np.zeros(3), "rotor_speeds": np.full(4, w_h)}
+            "w": np.array(i.omega, dtype=float), "wind": np.zeros(3), "rotor_speeds": w_h}
 
 
 # ----------------------------------------------------------------------------- the vehicle
@@ -277,8 +290,31 @@ class ScenarioMultirotor(Multirotor):
                              f"wrench is applied directly)")
         if aero is None:
             aero = any(qp.get(k, 0.0) for k in ("c_Dx", "c_Dy", "c_Dz") + NO_AERO_KEYS)
-        super().__init__(qp, initial_state=initial_state, control_abstraction=control_abstraction, aero=aero,
-                         integrator_kwargs=integrator_kwargs)
+        n = int(qp["num_rotors"])
+        if n != 4:
+            # RotorPy 3.0.0's Multirotor inverts its 4 x n allocation (np.linalg.inv: square only), which it uses
+            # for cmd_ctbm alone; its dynamics handle n rotors.  Built on a four-rotor stand-in, then given the n
+            # rotors, with the pseudo-inverse as TM_to_f.
+            if control_abstraction == "cmd_ctbm" and not ideal:
+                raise InputError(f"{n} rotors with control_abstraction 'cmd_ctbm': rule: 'cmd_motor_speeds' (RotorPy "
+                                 f"allocates a wrench to four rotors only)")
+            stand_in = dict(qp, num_rotors=4, rotor_directions=np.array([1, -1, 1, -1]),
+                            rotor_pos={f"r{i + 1}": np.array([math.cos(a), math.sin(a), 0.0])
+                                       for i, a in enumerate((0.0, math.pi / 2, math.pi, 1.5 * math.pi))})
+            state4 = dict(initial_state, rotor_speeds=np.asarray(initial_state["rotor_speeds"])[:4])
+            super().__init__(stand_in, initial_state=state4, control_abstraction=control_abstraction, aero=aero,
+                             integrator_kwargs=integrator_kwargs)
+            self.num_rotors, self.rotor_pos = n, qp["rotor_pos"]
+            self.rotor_dir = np.asarray(qp["rotor_directions"])
+            self.extract_geometry()
+            k = self.k_m / self.k_eta
+            self.f_to_TM = np.vstack([np.ones((1, n)), np.hstack([np.cross(self.rotor_pos[key], [0, 0, 1]).reshape(-1, 1)[0:2]
+                                                                  for key in self.rotor_pos]), (k * self.rotor_dir).reshape(1, -1)])
+            self.TM_to_f = np.linalg.pinv(self.f_to_TM)
+            self.initial_state = initial_state
+        else:
+            super().__init__(qp, initial_state=initial_state, control_abstraction=control_abstraction, aero=aero,
+                             integrator_kwargs=integrator_kwargs)
         self.ideal = ideal
         if gravity is not None:
             self.g = float(gravity)
@@ -297,13 +333,37 @@ class ScenarioMultirotor(Multirotor):
             state = dict(state)
             state["rotor_speeds"] = np.clip(self.get_cmd_motor_speeds(state, control), self.rotor_speed_min,
                                             self.rotor_speed_max)
-        out = super().step(state, control, t_step)
+        out = super().step(state, control, t_step) if self.num_rotors == 4 else self._step_n(state, control, t_step)
         self.t += t_step
+        return out
+
+    def _pack_n(self, state):
+        """RotorPy's state vector for n rotors (its Multirotor._pack_state hard-codes 16 + 4 entries)."""
+        return np.concatenate([state["x"], state["v"], state["q"], state["w"], state["wind"],
+                               np.asarray(state["rotor_speeds"], dtype=float)]).astype(float)
+
+    def _step_n(self, state, control, t_step):
+        """RotorPy's Multirotor.step (3.0.0) for n != 4 rotors: the same steps with an n-rotor state vector."""
+        import scipy.integrate
+        cmd = np.clip(self.get_cmd_motor_speeds(state, control), self.rotor_speed_min, self.rotor_speed_max)
+        sol = scipy.integrate.solve_ivp(lambda t, s: self._s_dot_fn(t, s, cmd), (0.0, t_step), self._pack_n(state),
+                                        **self.integrator_kwargs)
+        s = sol["y"][:, -1]
+        out = {"x": s[0:3], "v": s[3:6], "q": s[6:10] / np.linalg.norm(s[6:10]), "w": s[10:13], "wind": s[13:16],
+               "rotor_speeds": s[16:]}
+        if self._enable_ground and self._on_ground(out):
+            out = self._handle_vehicle_on_ground(out)
+        out["rotor_speeds"] = out["rotor_speeds"] + np.random.normal(scale=np.abs(self.motor_noise), size=(self.num_rotors,))
+        out["rotor_speeds"] = np.clip(out["rotor_speeds"], self.rotor_speed_min, self.rotor_speed_max)
         return out
 
     def statedot(self, state, control, t_step):
         self._latch(control)
-        return super().statedot(state, control, t_step)
+        if self.num_rotors == 4:
+            return super().statedot(state, control, t_step)
+        cmd = np.clip(self.get_cmd_motor_speeds(state, control), self.rotor_speed_min, self.rotor_speed_max)
+        sd = self._s_dot_fn(0.0, self._pack_n(state), cmd)
+        return {"vdot": sd[3:6], "wdot": sd[10:13]}
 
     def compute_body_wrench(self, body_rates, rotor_speeds, body_airspeed_vector):
         if not self.ideal:
@@ -332,8 +392,10 @@ class FxtsymController:
 
     ``controller``: a :class:`~fxtsym.integrations.binding.Controller` (or a generated folder, loaded in
     double).  ``control_rate``: Hz (default: the scenario's, ``FXT_QUAV_CONTROL_RATE_HZ``): the controller
-    steps at t0 + k/rate (t0: the first ``update``), as many times as are due at each ``update``, and holds
-    its command in between; run RotorPy at a multiple of it.  ``quad_params``: RotorPy's (needed for
+    steps at t0 + k/rate (t0: the first ``update``) and holds its command in between; RotorPy's sim_rate must be
+    an integer multiple of it: an ``update`` at which more than one control instant is due (a simulation step
+    longer than the control period) raises :class:`~fxtsym.core.errors.InputError` instead of stepping the
+    controller several times on one measurement.  ``quad_params``: RotorPy's (needed for
     ``cmd_motor_speeds`` without ``rotor_k_f`` in the params, and to map the rotor order; checked against
     the controller's rotor geometry).  ``on_error``: "safe" (a nonzero status holds the safe command, counted
     in ``errors``) or "raise".  ``log=True`` keeps one row per control step in ``rows`` (plant state,
@@ -354,7 +416,7 @@ class FxtsymController:
         if on_error not in ("safe", "raise"):
             raise InputError(f"on_error={on_error!r} breaks the rule: 'safe' or 'raise'")
         self.abstraction, self.on_error, self.log = abstraction, on_error, log
-        self._perm = list(range(4))
+        self._perm = list(range(len(ctl.params.rotor_x) if ctl.has_mixer else 4))
         self._k_eta = None
         if ctl.has_mixer:
             if quad_params is not None:
@@ -416,6 +478,10 @@ class FxtsymController:
             self._t0 = float(t)
             self.ctl.reset()
         due = math.floor((float(t) - self._t0) / self.dt + 1e-6)
+        if self._out is not None and due > self._k:
+            raise InputError(f"t = {float(t):.6g} s: {due - self._k + 1} control instants are due in one simulator "
+                             f"step; rule: the control period ({self.dt:g} s) is not shorter than the simulation step "
+                             f"(run RotorPy at a sim_rate that is an integer multiple of {1 / self.dt:g} Hz)")
         if due >= self._k or self._out is None:
             self._measure(state)
             self._reference(flat_output)

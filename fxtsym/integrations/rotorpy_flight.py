@@ -173,14 +173,11 @@ class RotorPyRun:
     def __init__(self, scn, art, *, duration=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, k_f=None, progress=False,
                  params=None, disturbances: bool = True):
         _quiet_imports()
-        from rotorpy.wind.default_winds import NoWind
-
         from ..baselines import controller_for
         from ..scenarios.limits import timing
         from ..sim.engine import LogLayout, _check_compatible
         from .binding import Controller
-        from .rotorpy import (FxtsymController, ScenarioMultirotor, ScenarioWind, initial_state,
-                              quad_params_from_scenario)
+        from .rotorpy import FxtsymController, ScenarioMultirotor, initial_state, quad_params_from_scenario
         self.scn, self.art, self.progress = scn, art, progress
         self.tm = tm = timing(scn.simulation.duration if duration is None else duration, scn.simulation.control_rate,
                               scn.simulation.integration_step,
@@ -200,7 +197,12 @@ class RotorPyRun:
                                           integrator_kwargs=self.integ)
         self.ctrl = FxtsymController(ctl, control_rate=scn.simulation.control_rate, quad_params=None if ideal else qp,
                                      abstraction="cmd_ctbm" if ideal else "cmd_motor_speeds", log=True)
-        self.wind = ScenarioWind(scn) if scn.simulation.wind.drag > 0 else NoWind()
+        self.wind = _wind(scn)
+        # RotorPy's step: 1/sim_rate ([simulation] sim_rate, an integer multiple of the control rate: the loader
+        # checks it), the controller every k-th step
+        self.sim_dt = tm.dt if scn.simulation.sim_rate is None else 1.0 / scn.simulation.sim_rate
+        self.steps_per_period = int(round(tm.dt / self.sim_dt))
+        self.integ["first_step"] = self.sim_dt
         self.layout = LogLayout.of(scn, art)
         nz = scn.simulation.noise
         self.noise_ignored = any(getattr(nz, k) > 0 for k in ("p", "v", "q", "omega"))
@@ -222,13 +224,13 @@ class RotorPyRun:
         world = World.empty((-1e5, 1e5, -1e5, 1e5, -1e5, 1e5))
         exit_name, kind, why = "TIMEOUT", None, ""
         t_run = time.perf_counter()
-        # RotorPy steps while time < t_final, calling the controller after each step: with t_final between
-        # (n - 2) dt and (n - 1) dt the controller runs at 0, dt, ..., (n - 1) dt: exactly n periods
-        t_final = (tm.n - 1.5) * tm.dt
+        # RotorPy steps while time < t_final, calling the controller after each step of h = sim_dt: with t_final
+        # between (n - 1) dt - h and (n - 1) dt the controller runs at 0, dt, ..., (n - 1) dt: exactly n periods
+        t_final = (tm.n - 1) * tm.dt - 0.5 * self.sim_dt
         try:
             with interrupt.deferred():
-                out = simulate(world, vehicle.initial_state, vehicle, watch, ScenarioTrajectory(scn), self.wind,
-                               _NoImu(), _NoMocap(), NullEstimator(), t_final, tm.dt, 0.0, False, terminate=False)
+                out = simulate(world, vehicle.initial_state, vehicle, watch, _trajectory(scn), self.wind,
+                               _NoImu(), _NoMocap(), NullEstimator(), t_final, self.sim_dt, 0.0, False, terminate=False)
             exit_name = out[8].name
             if exit_name != "TIMEOUT":
                 t_end = float(out[0][-1])
@@ -248,7 +250,12 @@ class RotorPyRun:
         lay = self.layout
         log = _log(ctrl, lay, scn, self.qp, plant_size(scn), disturbance_function(scn))
         x_final = log[1:1 + lay.nx, -1].copy() if log.shape[1] else np.zeros(lay.nx)
-        info = {"rotorpy_version": _rotorpy_version(), "sim_rate_hz": 1.0 / tm.dt, "integrator": self.integ,
+        info = {"rotorpy_version": _rotorpy_version(), "sim_rate_hz": 1.0 / self.sim_dt,
+                "control_rate_hz": 1.0 / tm.dt, "sim_steps_per_control_period": self.steps_per_period,
+                "trajectory": _named(scn.trajectory.rotorpy, "fxtsym's ScenarioTrajectory (the scenario's p_d, psi_d)"),
+                "wind": _named(scn.simulation.wind.rotorpy, "fxtsym's ScenarioWind" if scn.simulation.wind.drag > 0
+                               else "NoWind"),
+                "rotor_drag": {"k_d": self.qp.get("k_d", 0.0), "k_z": self.qp.get("k_z", 0.0)}, "integrator": self.integ,
                 "ideal_actuation": self.ideal, "abstraction": ctrl.abstraction, "exit": exit_name,
                 "controller_errors": ctrl.errors, "aero": bool(vehicle.aero),
                 "measurement_noise": "ignored (not modelled)" if self.noise_ignored else "none"}
@@ -269,6 +276,47 @@ def fly(scn, art, *, duration=None, rtol=DEFAULT_RTOL, atol=DEFAULT_ATOL, k_f=No
                       disturbances=disturbances).run()
 
 
+def _named(spec, default: str) -> str:
+    return default if spec is None else f"RotorPy's {spec[0]}({', '.join(f'{k}={v!r}' for k, v in spec[1])})"
+
+
+def _trajectory(scn):
+    """RotorPy's own trajectory class when the scenario names one, else fxtsym's ScenarioTrajectory."""
+    spec = scn.trajectory.rotorpy
+    if spec is None:
+        return ScenarioTrajectory(scn)
+    from rotorpy.trajectories.circular_traj import ThreeDCircularTraj
+    from rotorpy.trajectories.hover_traj import HoverTraj
+    from rotorpy.trajectories.lissajous_traj import TwoDLissajous
+    name, keys = spec[0], dict(spec[1])
+    if name == "hover":
+        return HoverTraj(x0=np.array(keys["x0"], dtype=float))
+    if name == "circle":
+        r, f = keys["radius"], keys["freq"]
+        return ThreeDCircularTraj(center=np.array(keys["center"], dtype=float), radius=np.array([r, r, 0.0]),
+                                  freq=np.array([f, f, f]), yaw_bool=keys["yaw_bool"])
+    if name == "circle3d":
+        return ThreeDCircularTraj(center=np.array(keys["center"], dtype=float), radius=np.array(keys["radius"]),
+                                  freq=np.array(keys["freq"]), yaw_bool=keys["yaw_bool"])
+    return TwoDLissajous(**keys)
+
+
+def _wind(scn):
+    """RotorPy's own wind model when the scenario names one (it acts through the drag), else ScenarioWind/NoWind."""
+    from rotorpy.wind.default_winds import ConstantWind, NoWind, SinusoidWind
+
+    from .rotorpy import ScenarioWind
+    w = scn.simulation.wind
+    if w.drag == 0 or (w.rotorpy is not None and w.rotorpy[0] == "NoWind"):
+        return NoWind()
+    if w.rotorpy is None:
+        return ScenarioWind(scn)
+    keys = dict(w.rotorpy[1])
+    if w.rotorpy[0] == "ConstantWind":
+        return ConstantWind(keys["wx"], keys["wy"], keys["wz"])
+    return SinusoidWind(np.array(keys["amplitudes"]), np.array(keys["frequencies"]), np.array(keys["phase"]))
+
+
 def _rotorpy_version() -> str:
     from importlib.metadata import PackageNotFoundError, version
     try:
@@ -287,7 +335,7 @@ def _log(ctrl, lay, scn, qp, nx, dist) -> np.ndarray:
         out[0, k] = t
         out[1:14, k] = x
         if nx > 13:
-            out[14:18, k] = qp["k_eta"] * np.square(speeds[inv])
+            out[14:nx + 1, k] = qp["k_eta"] * np.square(speeds[inv])
         out[sl["command"], k] = cmd
         out[sl["setpoint"], k] = sp_
         out[sl["d1"], k] = np.array(dist(t)).ravel()[0:3]

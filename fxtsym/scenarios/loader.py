@@ -46,6 +46,7 @@ from ..quadrotor import rules as R
 from ..quadrotor.controller import rotor_param_values
 from ..quadrotor.rotors import LAYOUT_ANGLES_DEG, MAX_ROTORS, allocation_numeric
 from . import expressions as X
+from . import rotorpy_names as RN
 from .limits import timing
 from .model import (AttitudeGains, Controller, Differentiator, Disturbances, Geometric, Initial, Noise, PositionGains,
                     Practical, Rotors, Scenario, Simulation, Trajectory, Vehicle, Wind)
@@ -176,6 +177,14 @@ class _Reader:
                 X.check_signal(ex, len(labels) - 1, horizon, labels)
             except X.ExpressionError as exc:
                 raise self.err(full, f"expression {text!r}: {exc}") from None
+
+    def named_signal(self, full, ex):
+        """A signal built by name (:mod:`.rotorpy_names`): checked with its derivatives as a parsed one."""
+        base = full.split("[")[0]
+        labels = SIGNAL_DERIVATIVES.get(base, (base.split(".")[-1],))
+        idx = full[len(base):]
+        labels = tuple(f"{lab}{idx}" for lab in labels)
+        self.signals.append((full, ex, labels, str(ex)))
 
     def exprs(self, sec, name, key, n):
         v = sec[key]
@@ -308,8 +317,7 @@ def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenari
                           r.number(s, "differentiator", "L"), r.number(s, "differentiator", "lambda0"),
                           r.number(s, "differentiator", "lambda1"))
 
-    s = r.section("trajectory", ("p_d", "psi_d"))
-    traj = Trajectory(r.exprs(s, "trajectory", "p_d", 3), r.expr(s["psi_d"], "trajectory.psi_d"))
+    traj = _trajectory(r, data)
 
     s = r.section("disturbances", ("d1", "d2", "d2_units", "d3", "d3_units"))
     dist = Disturbances(r.exprs(s, "disturbances", "d1", 3), r.exprs(s, "disturbances", "d2", 3),
@@ -325,11 +333,13 @@ def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenari
     init = Initial(r.vector(s, "initial", "p", 3), r.vector(s, "initial", "v", 3), tuple((q / nq).tolist()),
                    r.vector(s, "initial", "omega", 3))
 
-    s = r.section("simulation", ("duration", "control_rate", "integration_step"), optional=("noise", "wind"))
+    s = r.section("simulation", ("duration", "control_rate", "integration_step"), optional=("noise", "wind", "sim_rate"))
     sim = Simulation(r.number(s, "simulation", "duration", bounded=False),
                      r.number(s, "simulation", "control_rate", bounded=False),
-                     r.number(s, "simulation", "integration_step", bounded=False), _noise(r, s), _wind(r, s))
+                     r.number(s, "simulation", "integration_step", bounded=False), _noise(r, s), _wind(r, s),
+                     r.number(s, "simulation", "sim_rate", bounded=False) if "sim_rate" in s else None)
     _simulation_limits(r, sim)
+    _sim_rate(r, sim)
     r.check_signals(max(100.0, sim.duration))
     controller = Controller()
     if "controller" in data:
@@ -561,10 +571,87 @@ def _wind(r: _Reader, sim_sec) -> Wind:
     if "wind" not in sim_sec:
         return Wind()
     name = "simulation.wind"
+    sec = sim_sec["wind"]
+    model = sec.get("rotorpy") if isinstance(sec, dict) else None
+    if model is not None:
+        if model not in RN.WINDS:
+            raise r.err(f"{name}.rotorpy", f"must be one of {', '.join(map(repr, RN.WINDS))} (RotorPy's wind models by "
+                                           f"name), got {model!r}")
+        spec = RN.WINDS[model]
+        s = r.section(name, ("rotorpy",), optional=("drag",) + tuple(spec), data=sim_sec)
+        if "velocity" in s:
+            raise r.err(f"{name}.velocity", "give velocity or rotorpy, not both")
+        keys = _named_keys(r, s, name, spec)
+        vel = RN.wind(model, keys)
+        for i, e in enumerate(vel):
+            r.named_signal(f"{name}.velocity[{i}]", e)
+        drag = r.number(s, name, "drag", nonneg=True) if "drag" in s else 0.0
+        return Wind(vel, drag, (model, tuple(sorted(keys.items()))))
     s = r.section(name, (), optional=("velocity", "drag"), data=sim_sec)
     vel = r.exprs(s, name, "velocity", 3) if "velocity" in s else Wind().velocity
     drag = r.number(s, name, "drag", nonneg=True) if "drag" in s else 0.0
     return Wind(vel, drag)
+
+
+def _named_keys(r: _Reader, s, name, spec) -> dict:
+    """The keys of a RotorPy class given by name, with their defaults (:mod:`.rotorpy_names`)."""
+    out = {}
+    for k, (kind, default) in spec.items():
+        if k not in s:
+            out[k] = default
+        elif kind == "bool":
+            if not isinstance(s[k], bool):
+                raise r.err(f"{name}.{k}", f"must be true or false, got {s[k]!r}")
+            out[k] = s[k]
+        elif kind == "vec3":
+            out[k] = r.vector(s, name, k, 3)
+        else:
+            v = s[k]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(_float(v)) \
+                    or abs(float(v)) > MAX_STATE:
+                raise r.err(f"{name}.{k}", f"must be a finite number of magnitude at most {MAX_STATE:g}, got {v!r}")
+            out[k] = float(v)
+    return out
+
+
+def _trajectory(r: _Reader, data) -> Trajectory:
+    """``[trajectory]``: ``p_d`` and ``psi_d`` (expressions in t), or ``rotorpy = NAME`` and NAME's keys."""
+    name = "trajectory"
+    sec = data.get(name)
+    kind = sec.get("rotorpy") if isinstance(sec, dict) else None
+    if kind is None:
+        s = r.section(name, ("p_d", "psi_d"))
+        return Trajectory(r.exprs(s, name, "p_d", 3), r.expr(s["psi_d"], "trajectory.psi_d"))
+    if kind not in RN.TRAJECTORIES:
+        hint = " (RotorPy's MinSnap has no closed form here: give it as p_d expressions)" if kind == "minsnap" else ""
+        raise r.err(f"{name}.rotorpy", f"must be one of {', '.join(map(repr, RN.TRAJECTORIES))} (RotorPy's "
+                                       f"trajectories by name), got {kind!r}{hint}")
+    spec = RN.TRAJECTORIES[kind][1]
+    s = r.section(name, ("rotorpy",), optional=tuple(spec) + ("p_d", "psi_d"))
+    for k in ("p_d", "psi_d"):
+        if k in s:
+            raise r.err(f"{name}.{k}", "give p_d and psi_d, or rotorpy, not both")
+    keys = _named_keys(r, s, name, spec)
+    p_d, psi_d = RN.trajectory(kind, keys)
+    for i, e in enumerate(p_d):
+        r.named_signal(f"{name}.p_d[{i}]", e)
+    r.named_signal(f"{name}.psi_d", psi_d)
+    return Trajectory(p_d, psi_d, (kind, tuple(sorted(keys.items()))))
+
+
+def _sim_rate(r: _Reader, sim: Simulation):
+    """``[simulation] sim_rate`` (the RotorPy engine's step, Hz): an integer multiple of the control rate."""
+    if sim.sim_rate is None:
+        return
+    key = "simulation.sim_rate"
+    if sim.sim_rate < sim.control_rate:
+        raise r.err(key, f"{sim.sim_rate:g} Hz is below control_rate = {sim.control_rate:g} Hz; rule: a control period "
+                         f"({1 / sim.control_rate:g} s) is not shorter than RotorPy's simulation step "
+                         f"({1 / sim.sim_rate:g} s): the controller would run several times on one measurement")
+    k = sim.sim_rate / sim.control_rate
+    if abs(k - round(k)) > 1e-9 * k or round(k) > 10_000:
+        raise r.err(key, f"{sim.sim_rate:g} Hz is {k:.6g} x control_rate = {sim.control_rate:g} Hz; rule: an integer "
+                         f"multiple (at most 10000), so that every control instant is a simulation step")
 
 
 def _simulation_limits(r: _Reader, sim: Simulation):

@@ -106,6 +106,7 @@ class Wind:
     """``[simulation.wind]``: a wind velocity (expressions in t) and quadratic drag F = -drag |v - w| (v - w)."""
     velocity: tuple = (sp.Integer(0), sp.Integer(0), sp.Integer(0))   # m/s, SymPy expressions in t
     drag: float = 0.0           # N/(m/s)^2
+    rotorpy: tuple | None = None     # (RotorPy wind model name, ((key, value), ...)) when given by name
 
 
 @dataclass(frozen=True)
@@ -141,6 +142,7 @@ class Differentiator:
 class Trajectory:
     p_d: tuple                  # 3 SymPy expressions in t (m)
     psi_d: object               # SymPy expression in t (rad)
+    rotorpy: tuple | None = None     # (RotorPy trajectory name, ((key, value), ...)) when given by name
 
 
 @dataclass(frozen=True)
@@ -167,6 +169,7 @@ class Simulation:
     integration_step: float     # s
     noise: Noise = Noise()
     wind: Wind = Wind()
+    sim_rate: float | None = None    # Hz, RotorPy's simulation rate (the RotorPy engine; None: the control rate)
 
 
 @dataclass(frozen=True)
