@@ -94,7 +94,7 @@ def test_layout_is_the_paper_s_plus_named_fields():
     extra = [n for n, _ in LAY["params"][len(paper["params"]):]]
     assert extra == [n for n, _ in C.practical.PARAMS] + [n for n, _ in C.ROTOR_PARAMS]
     assert LAY["command"] == list(paper["command"]) + [("demand", 4)]
-    assert LAY["state"] == list(paper["state"])
+    assert LAY["state"] == list(paper["state"]) + list(C.practical.STATE)       # P10's integral
 
 
 def test_double_step_and_mixer_agree_with_casadi_to_1e12(drivers, fns, tmp_path):

@@ -108,7 +108,9 @@ def test_inside_the_region_the_practical_step_is_the_paper_s_step():
         y[6:10] = [1, 0.05, -0.03, 0.02]
         dt = 1e-3
         xq, cq = (np.array(v).ravel() for v in paper(Pq, x, r, y, dt))
-        xp, cp = (np.array(v).ravel() for v in prac(Pp, x, r, y, dt))
+        xp, cp = (np.array(v).ravel() for v in prac(Pp, np.r_[x, 0.0, 0.0, 0.0], r, y, dt))   # P10's integral: 0
+        assert np.array_equal(xp[len(xq):], [0.0, 0.0, 0.0])              # integral_gain = 0: it stays 0
+        xp = xp[:len(xq)]
         s = cq[4:7]
         if np.abs(s).min() <= eps:          # inside the boundary layer the law differs, by design (P1)
             continue
