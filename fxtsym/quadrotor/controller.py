@@ -201,7 +201,6 @@ ENVELOPE = {
     "u_f": (-1e4, 1e4), "z0": (-1e4, 1e4), "z1": (-1e3, 1e3), "omega_d_prev": (-1e4, 1e4),
     "omega_d_dot": (-1e8, 1e8), "u0": (-1e4, 1e4), "omega_d": (-1e4, 1e4),
     "t_lo": (-1e3, 1e3),        # |t_lo| <= ulp(t)/2, at most 32 s in float at the top of t's range
-    "integral": (-1e4, 1e4),    # P10's state (then clamped to +-integral_limit)
 }
 
 
@@ -283,7 +282,7 @@ def _step_expressions(P, X, SP, Y, dt, law, B, variant="paper", lay=None, consta
     if practical_:
         u0, s = position.position_law(e_p, e_p_dot, SP["a_d"], t, _Gains(P), P["K_s"], P["gravity"], B,
                                       practical.position_shaping(P, B))
-        xi = practical.integral_term(_clamp(X["integral"], "integral"), P)                        # P10
+        xi = practical.integral_term(X["integral"], P)              # P10 (its clamp is the input conditioning)
         u0 = practical.limit_acceleration(_clamp(u0 - xi, "u0"), P)                             # P4
     else:
         law_fn = {"derived": position.position_law, "paper44": position.position_law_paper44}[law]
