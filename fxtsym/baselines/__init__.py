@@ -3,7 +3,9 @@
 A *controller module* provides the protocol the code generator and the simulator use:
 ``layout_for(scenario)``, ``variant_of(scenario)``, ``build_step(scenario, precision, law=None)``,
 ``build_reset(scenario, precision)``, ``build_mix(scenario, precision)``, ``default_params(scenario)``,
-``params_vector(scenario)``, ``UNITS`` and ``ENVELOPE``, and optionally ``PARAM_RULES`` (rules on its own
+``params_vector(scenario)``, ``UNITS`` and ``ENVELOPE``, and optionally ``build_mix_direct(scenario, precision)``
+(the mixer's feasible case; default: :func:`fxtsym.quadrotor.controller.build_mix_direct` on its layout) and
+``PARAM_RULES`` (rules on its own
 parameters, added to those of :mod:`fxtsym.quadrotor.rules`; :func:`param_rules`).  :func:`controller_for` picks the module
 of a scenario's ``[controller] variant``:
 

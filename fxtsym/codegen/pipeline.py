@@ -431,14 +431,18 @@ def _variant_markdown(p: Plan) -> str:
     if "rotor_command" in p.structs:
         parts.append(
             "\n\n## Mixer\n\n"
-            "`fxt_quav_mix(&params, &command, &rotor_command)` maps the command's thrust and torque to the four "
+            f"`fxt_quav_mix(&params, &command, &rotor_command)` maps the command's thrust and torque to the "
+            f"{dict(p.structs['rotor_command'].fields)['rotor_thrust']} "
             "rotor thrusts (and speeds when `rotor_k_f` > 0) with the rotor geometry in `params` (`rotor_x`, "
-            "`rotor_y`, `rotor_yaw` = spin * c_tau_f, `rotor_thrust_min/max`).  Priority: the collective thrust is "
+            "`rotor_y`, `rotor_yaw` = spin * c_tau_f, `rotor_thrust_min/max`, and `rotor_pinv`, the pseudo-inverse "
+            "of the allocation: edit it with the geometry, or the parameter rules refuse the geometry; "
+            "fxtsym's docs/rotors.md).  A command that fits the rotors as it is is returned without the priority "
+            "stages.  Priority: the collective thrust is "
             "clipped to the rotors' range; the roll/pitch torque is kept (the collective thrust is shifted if "
             "needed, the torque scaled down only if even that cannot fit); the yaw torque is scaled down last.  "
             "`thrust_clip`, `roll_pitch_scale`, `yaw_scale` and `saturated` say what was changed; when nothing "
             "saturates the wrench of the rotor thrusts equals the command.  A NaN/Inf thrust, torque or parameter "
-            "gives the safe rotor command (hover thrust on every rotor) and `FXT_ERR_NONFINITE`.")
+            "gives the safe rotor command (each rotor's hover thrust) and `FXT_ERR_NONFINITE`.")
     return "".join(parts)
 
 
