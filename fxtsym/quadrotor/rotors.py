@@ -90,7 +90,10 @@ def pseudo_inverse(rx, ry, ryaw, closed_form: bool = False) -> np.ndarray:
     A = allocation_numeric(rx, ry, ryaw)
     if closed_form:
         return A.T / np.sum(A * A, axis=1)
-    return np.linalg.pinv(A, rcond=1e-12)
+    # rows of very different scales (1, metres, c_tau_f): A = D An with D the row norms, A^+ = An^+ D^-1
+    d = np.linalg.norm(A, axis=1)
+    d = np.where(d > 0, d, 1.0)
+    return np.linalg.pinv(A / d[:, None], rcond=1e-12) / d[None, :]
 
 
 def condition(rx, ry, ryaw) -> float:
@@ -98,10 +101,13 @@ def condition(rx, ry, ryaw) -> float:
     (a_j the rows of A, b_j the columns of B); 1 iff the rows are orthogonal, inf when A has rank < 4.
     The rule ``rotor_condition`` of :mod:`.rules` bounds it."""
     A = allocation_numeric(rx, ry, ryaw)
-    if np.linalg.matrix_rank(A) < 4:
+    d = np.linalg.norm(A, axis=1)
+    if np.any(d == 0):
         return math.inf
-    B = pseudo_inverse(rx, ry, ryaw)
-    return float(math.sqrt(np.sum(np.sum(A * A, axis=1) * np.sum(B * B, axis=0)) / 4))
+    sv = np.linalg.svd(A / d[:, None], compute_uv=False)
+    if sv[-1] <= 1e-12 * sv[0]:
+        return math.inf
+    return float(math.sqrt(np.sum(sv ** 2) * np.sum(sv ** -2.0)) / 4)
 
 
 def rows_orthogonality(rx, ry, ryaw) -> float:

@@ -38,8 +38,8 @@ What is checked (:func:`for_layout` picks the rules whose members a layout has):
   collective range (with the rotors: m g B_i0 inside (f_min + h, f_max - h) for every rotor i);
 * the rotors (n of them, :func:`rotor_rules`): 0 <= f_min < f_max, k_f >= 0; the geometry: the rotors
   make every direction of thrust and torque, i.e. the 4 x n allocation A of :mod:`.rotors` has rank
-  4, checked as A B = I for the parameter ``rotor_pinv`` = B (each entry within
-  :data:`PINV_TOLERANCE` of the sum of its terms' magnitudes; no B exists for a rank-deficient A),
+  4, checked as A B = I for the parameter ``rotor_pinv`` = B (entry (j, k) within
+  :data:`PINV_TOLERANCE` |a_j| |b_k|, squared; no B exists for a rank-deficient A),
   B A symmetric (B is then the Moore-Penrose pseudo-inverse, the one the mixer is defined with), and
   A well conditioned: sqrt(sum_j |a_j|^2 |b_j|^2 / 4) <= :data:`GEOMETRY_MAX_CONDITION` (a_j the rows
   of A, b_j the columns of B: the Frobenius condition number of A with its rows normalised, over
@@ -73,8 +73,8 @@ LAMBDA_PHI_MAX = 8.1344
 INERTIA_TRIANGLE_TOLERANCE = 0.02
 #: |J_ij - J_ji| <= this * (|J_00| + |J_11| + |J_22|)
 SYMMETRY_TOLERANCE = 1e-9
-#: |(A B)_jk - delta_jk| and |(B A)_il - (B A)_li| at most this fraction of the sum of the |terms| (float C:
-#: rounding of B and of the sums is below 1e-6 of it for n <= 16 rotors)
+#: |(A B)_jk - delta_jk| <= this |a_j| |b_k| and |(B A)_il - (B A)_li| <= this (|B_i| |A_l| + ...) (Cauchy-Schwarz
+#: scales; float C: the rounding of B and of the sums is below 1e-6 of them for n <= 16 rotors)
 PINV_TOLERANCE = 1e-5
 #: the largest condition sqrt(sum_j |a_j|^2 |b_j|^2 / 4) of the allocation (1: orthogonal rows)
 GEOMETRY_MAX_CONDITION = 10.0
@@ -344,23 +344,25 @@ def _rotor_rules(n: int) -> list:
     A = _alloc_rows(n)
     rank = ("the rotors make every direction of thrust and torque: A rotor_pinv = I, A the 4 x n allocation of the "
             "rotor positions and spins (rank 4) and rotor_pinv its pseudo-inverse")
+    row2 = [_sum([x * x for x in A[j]]) for j in range(4)]                       # |a_j|^2
+    col2 = [_sum([_pinv(i, k, n) * _pinv(i, k, n) for i in range(n)]) for k in range(4)]   # |b_k|^2
+    tol2 = PINV_TOLERANCE * PINV_TOLERANCE
     for j in range(4):
         for k in range(4):
-            terms = [A[j][i] * _pinv(i, k, n) for i in range(n)]
-            scale = _sum([fabs(t) for t in terms])
-            out.append(Rule(f"rotor_rank_{j}{k}", fabs(_sum(terms) - (1.0 if j == k else 0.0)) <= PINV_TOLERANCE * scale
-                            + (PINV_TOLERANCE if j == k else 0.0), rank, "rotors", "rotor_pinv", k * n))
+            e = _sum([A[j][i] * _pinv(i, k, n) for i in range(n)]) - (1.0 if j == k else 0.0)
+            # |a_j . b_k - delta_jk| <= tol |a_j| |b_k| (Cauchy-Schwarz scale; squared: no square root in the rules)
+            out.append(Rule(f"rotor_rank_{j}{k}", e * e <= tol2 * row2[j] * col2[k], rank, "rotors", "rotor_pinv",
+                            k * n))
     sym = ("rotor_pinv is the pseudo-inverse of the allocation (rotor_pinv A is symmetric: the rotor thrusts of least "
            "norm for each wrench)")
+    brow2 = [_sum([_pinv(i, j, n) * _pinv(i, j, n) for j in range(4)]) for i in range(n)]   # |B_i,:|^2
+    acol2 = [_sum([A[j][i] * A[j][i] for j in range(4)]) for i in range(n)]               # |A_:,i|^2
     for i in range(n):
         for m in range(i + 1, n):
-            t1 = [_pinv(i, j, n) * A[j][m] for j in range(4)]
-            t2 = [_pinv(m, j, n) * A[j][i] for j in range(4)]
-            scale = _sum([fabs(t) for t in t1 + t2])
-            out.append(Rule(f"rotor_pinv_sym_{i}_{m}", fabs(_sum(t1) - _sum(t2)) <= PINV_TOLERANCE * scale, sym,
+            d = _sum([_pinv(i, j, n) * A[j][m] for j in range(4)]) - _sum([_pinv(m, j, n) * A[j][i] for j in range(4)])
+            out.append(Rule(f"rotor_pinv_sym_{i}_{m}", d * d <= tol2 * (brow2[i] * acol2[m] + brow2[m] * acol2[i]), sym,
                             "rotors", "rotor_pinv", i))
-    cond = _sum([_sum([x * x for x in A[j]]) * _sum([_pinv(i, j, n) * _pinv(i, j, n) for i in range(n)])
-                 for j in range(4)])
+    cond = _sum([row2[j] * col2[j] for j in range(4)])
     out.append(Rule("rotor_condition", cond <= 4 * GEOMETRY_MAX_CONDITION ** 2,
                     f"the allocation is well conditioned: sqrt(sum_j |a_j|^2 |b_j|^2 / 4) <= {GEOMETRY_MAX_CONDITION:g} "
                     f"(a_j the rows of A, b_j the columns of rotor_pinv; 1 for orthogonal rows, the '+' and 'x' "

@@ -401,8 +401,7 @@ def _geometry_shown(vals) -> str:
         w = w / np.abs(w).max() + 0.0
         return (f"allocation rank {rank} of 4: no rotor thrusts make the wrench direction (thrust, tau_x, tau_y, "
                 f"tau_z) = {np.array2string(w, precision=3, suppress_small=True)}")
-    B = np.linalg.pinv(A)
-    cond = float(np.sqrt(np.sum(np.sum(A * A, axis=1) * np.sum(B * B, axis=0)) / 4))
+    cond = float(np.sqrt(np.sum(sv ** 2) * np.sum(sv ** -2.0)) / 4)
     return f"allocation condition {cond:.4g} (row-normalised singular values {np.array2string(sv, precision=3)})"
 
 
@@ -411,6 +410,13 @@ def _apply_rules(r: _Reader, rules, vals, variant: str):
     bad = R.first_broken(rules, vals)
     if bad is not None:
         raise r.err(_rule_key(bad.member, variant), f"{bad.text} [{bad.source}]; got {_shown(bad.member, vals)}")
+    if "rotor_pinv" in vals:
+        # the geometry rules in float too (products of positions and the pseudo-inverse): the float C's check
+        rot = [x for x in rules if x.source == "rotors"]
+        bad = R.first_broken(rot, vals, "float")
+        if bad is not None:
+            raise r.err(_rule_key(bad.member, variant), f"{bad.text} [{bad.source}], evaluated in single precision "
+                                                        f"(the float C); got {_shown(bad.member, vals)}")
     if "inertia" in vals:
         warn = R.first_broken(R.WARNINGS, vals)
         if warn is not None:
