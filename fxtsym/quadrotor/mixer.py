@@ -113,36 +113,46 @@ def direct_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny=1e-12
     return _outputs(f, ca.SX(0.0), one, one, rx, ry, ryaw, thrust, k_f, tiny), ok
 
 
-def prioritized_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny=1e-12, big=1e30):
+def prioritized_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny=1e-12, big=1e30, fast: bool = True):
     """The mixer of the module docstring.  Returns a dict of the outputs :func:`mix_outputs` (SX).
 
     ``thrust`` (N) and ``torque`` (3, N m, body) are the command; ``rx, ry, ryaw`` the rotor geometry (n each);
     ``pinv`` the allocation's pseudo-inverse B by column (4 n: B[i, j] at j n + i, :func:`.rotors.pseudo_inverse`);
     ``f_min < f_max`` (N) the per-rotor thrust limits; ``k_f`` the thrust coefficient (N s^2/rad^2, 0 = unknown).
     ``saturated`` is 1 when the command was changed (thrust clipped or shifted, or a torque scaled), else 0.
+    ``fast``: step 0 included (the command itself when it fits); False leaves it to steps 1-2, which give the
+    same rotor thrusts to rounding (the practical variant's P8 inside the step, where only the wrench is used).
+
+    The feasibility tests work in units of collective thrust: rotor i's thrust f_i = b_i (t + p_i/b_i) is in its
+    limits iff t lies in [f_min/b_i - p_i/b_i, f_max/b_i - p_i/b_i], so L(p) = max_i (f_min/b_i - p_i/b_i) and
+    U(p) = min_i (f_max/b_i - p_i/b_i) need no division per test.
     """
     n = _numel(rx)
     b, c, y = _parts(thrust, torque, pinv, n, tiny)
+    ib = [1.0 / b[i] for i in range(n)]
+    lo_b = [f_min * ib[i] for i in range(n)]                 # f_min/b_i, f_max/b_i
+    hi_b = [f_max * ib[i] for i in range(n)]
+    cn = [c[i] * ib[i] for i in range(n)]                    # c_i/b_i, y_i/b_i
+    yn = [y[i] * ib[i] for i in range(n)]
 
-    def lower(p):            # L(p): the least collective thrust that keeps every rotor >= f_min
-        return _max([(f_min - p[i]) / b[i] for i in range(n)])
+    def lower(pn):           # L(p): the least collective thrust that keeps every rotor >= f_min
+        return _max([lo_b[i] - pn[i] for i in range(n)])
 
-    def upper(p):            # U(p): the largest that keeps every rotor <= f_max
-        return _min([(f_max - p[i]) / b[i] for i in range(n)])
+    def upper(pn):           # U(p): the largest that keeps every rotor <= f_max
+        return _min([hi_b[i] - pn[i] for i in range(n)])
 
-    def largest_scale(p, q, cap):
-        """The largest s <= cap with p + s q feasible (pairwise: s (b_i q_j - b_j q_i) <= b_i f_max - b_j f_min
-        - (b_i p_j - b_j p_i)), for a feasible p."""
+    def largest_scale(pn, qn, cap):
+        """The largest s <= cap with p + s q feasible: for every pair, f_min/b_i - (p_i + s q_i)/b_i <=
+        f_max/b_j - (p_j + s q_j)/b_j, i.e. s (q_j/b_j - q_i/b_i) <= f_max/b_j - f_min/b_i - p_j/b_j + p_i/b_i."""
         bounds = [cap]
         for i in range(n):
             for j in range(n):
                 if i != j:
-                    d = b[i] * q[j] - b[j] * q[i]
-                    num = b[i] * f_max - b[j] * f_min - (b[i] * p[j] - b[j] * p[i])
+                    d = qn[j] - qn[i]
+                    num = (hi_b[j] - lo_b[i]) - (pn[j] - pn[i])
                     bounds.append(ca.if_else(d > tiny, num / ca.fmax(d, tiny), big))
         return _min(bounds)
 
-    zero = [0.0] * n
     T = ca.fmin(ca.fmax(thrust, n * f_min), n * f_max)
 
     # 1. yaw interval with thrust and roll/pitch kept exactly
@@ -151,28 +161,31 @@ def prioritized_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny=
         base = T * b[i] + c[i]
         inside = (base >= f_min) * (base <= f_max)
         up, dn = y[i] > tiny, y[i] < -tiny
-        yp, yn = ca.fmax(y[i], tiny), ca.fmin(y[i], -tiny)
-        los.append(ca.if_else(up, (f_min - base) / yp, ca.if_else(dn, (f_max - base) / yn, ca.if_else(inside, -big, big))))
-        his.append(ca.if_else(up, (f_max - base) / yp, ca.if_else(dn, (f_min - base) / yn, ca.if_else(inside, big, -big))))
+        yp, yn_ = ca.fmax(y[i], tiny), ca.fmin(y[i], -tiny)
+        los.append(ca.if_else(up, (f_min - base) / yp, ca.if_else(dn, (f_max - base) / yn_, ca.if_else(inside, -big, big))))
+        his.append(ca.if_else(up, (f_max - base) / yp, ca.if_else(dn, (f_min - base) / yn_, ca.if_else(inside, big, -big))))
     s_lo, s_hi = _max(los), _min(his)
     exact_fit = (s_hi >= s_lo) * (s_hi >= 0.0) * (s_lo <= 1.0)
     s_yaw1 = ca.fmin(1.0, s_hi)
 
     # 2. otherwise: yaw held at s_f, reduced to fit, then roll/pitch scaled; then the closest thrust
     s_f = ca.fmin(ca.fmax(0.5 * (s_lo + s_hi), 0.0), 1.0)
-    pf = [c[i] + s_f * y[i] for i in range(n)]
-    rp_fits = lower(c) <= upper(c)
+    pf = [cn[i] + s_f * yn[i] for i in range(n)]
+    rp_fits = lower(cn) <= upper(cn)
     yaw_fits = lower(pf) <= upper(pf)
-    s_fit = ca.fmax(largest_scale(c, y, s_f), 0.0)
-    s_rp2 = ca.if_else(rp_fits, 1.0, ca.fmax(largest_scale(zero, c, 1.0), 0.0))
+    s_fit = ca.fmax(largest_scale(cn, yn, s_f), 0.0)
+    s_rp2 = ca.if_else(rp_fits, 1.0, ca.fmax(largest_scale([0.0] * n, cn, 1.0), 0.0))
     s_yaw2 = ca.if_else(yaw_fits, s_f, ca.if_else(rp_fits, s_fit, 0.0))
 
     s_rp = ca.if_else(exact_fit, 1.0, s_rp2)
     s_yaw = ca.if_else(exact_fit, s_yaw1, s_yaw2)
     part = [s_rp * c[i] + s_yaw * y[i] for i in range(n)]
-    lo, hi = lower(part), upper(part)
+    partn = [s_rp * cn[i] + s_yaw * yn[i] for i in range(n)]
+    lo, hi = lower(partn), upper(partn)
     t = ca.if_else(exact_fit, T, ca.fmin(ca.fmax(T, lo), ca.fmax(lo, hi)))
     f = ca.vertcat(*[ca.fmin(ca.fmax(t * b[i] + part[i], f_min), f_max) for i in range(n)])
     staged = _outputs(f, thrust - t, s_rp, s_yaw, rx, ry, ryaw, thrust, k_f, tiny)
+    if not fast:
+        return staged
     direct, ok = direct_mix(thrust, torque, rx, ry, ryaw, pinv, f_min, f_max, k_f, tiny)
     return {k: ca.if_else(ok, direct[k], staged[k]) for k in staged}

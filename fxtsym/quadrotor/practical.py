@@ -176,9 +176,10 @@ def attitude_reach(P):
 
 
 def feasible_wrench(thrust, torque, P):
-    """P8: the wrench the rotors realise for the command, by the mixer's priority (:func:`.mixer.prioritized_mix`)."""
+    """P8: the wrench the rotors realise for the command, by the mixer's priority (:func:`.mixer.prioritized_mix`;
+    without its step 0, which changes nothing but the cost: the rotor thrusts are the same to rounding)."""
     m = prioritized_mix(thrust, torque, P["rotor_x"], P["rotor_y"], P["rotor_yaw"], P["rotor_pinv"],
-                        P["rotor_thrust_min"], P["rotor_thrust_max"], P["rotor_k_f"])
+                        P["rotor_thrust_min"], P["rotor_thrust_max"], P["rotor_k_f"], fast=False)
     w = m["wrench"]
     return w[0], w[1:4]
 
