@@ -13,6 +13,13 @@ def configure(parser):
                         help="scenario TOML file (default: the shipped paper scenario)")
     parser.add_argument("--out", metavar="DIR", default=None,
                         help="output folder, replaced as a whole (default: the repository's generated/)")
+    parser.add_argument("--target", choices=("library", "crazyflie"), default="library",
+                        help="library: the C library, .casadi files and manifest (default); crazyflie: a Crazyflie "
+                             "out-of-tree controller app (the float library, the firmware glue, Makefile, Kbuild, "
+                             "app-config)")
+    parser.add_argument("--hold-ticks", metavar="N", type=int, default=None,
+                        help="crazyflie: on a non-OK status hold the last good command for up to N control ticks, "
+                             "then fall back to the firmware's PID controller (default 0: at once)")
     parser.add_argument("--force", action="store_true",
                         help="replace the output folder even if it holds files fxtsym generate did not write "
                              "(they are deleted)")
@@ -20,7 +27,21 @@ def configure(parser):
 
 def run(args) -> int:
     from ..codegen import default_out_dir, generate
+    from ..core.errors import InputError
 
+    if args.target == "crazyflie":
+        from ..codegen.crazyflie import DEFAULT_HOLD_TICKS, generate_app
+        if args.out is None:
+            raise InputError("--target crazyflie needs --out DIR; rule: the repository's generated/ holds the library")
+        hold = DEFAULT_HOLD_TICKS if args.hold_ticks is None else args.hold_ticks
+        manifest = generate_app(args.out, args.scenario, hold_ticks=hold, force=args.force)
+        t = manifest["target"]
+        print(f"fxtsym generate: wrote {len(manifest['artifacts']) + 1} files to {args.out} (Crazyflie out-of-tree "
+              f"controller app, scenario {manifest['scenario']['name']}, step at {t['rate_macro']}, "
+              f"{len(t['param'])} PARAM and {len(t['log'])} LOG entries, hold {t['hold_ticks']} ticks)")
+        return 0
+    if args.hold_ticks is not None:
+        raise InputError(f"--hold-ticks {args.hold_ticks}; rule: only with --target crazyflie")
     out = args.out if args.out is not None else default_out_dir()
     manifest = generate(out, args.scenario, force=args.force)
     n = len(manifest["artifacts"]) + 1
