@@ -17,7 +17,8 @@ from .sources import package_root
 
 __all__ = ["CODEGEN_DIR", "HOST_CFLAGS", "M4F_ARCH", "M4F_CFLAGS", "SANITIZE", "missing_m4f_tools",
            "compile_host", "compile_m4f", "compile_m4f_objects", "run_qemu", "qemu_command", "Driver",
-           "to_hex", "from_hex", "DEBIAN_PACKAGES", "check_single_precision", "run_batch"]
+           "to_hex", "from_hex", "DEBIAN_PACKAGES", "check_single_precision", "run_batch", "CRAZYFLIE_CFLAGS",
+           "write_crazyflie_stubs", "compile_crazyflie_objects", "compile_crazyflie_qemu"]
 
 CODEGEN_DIR = package_root() / "codegen"
 HOST_CC = os.environ.get("FXT_HOST_CC", "gcc")
@@ -30,6 +31,18 @@ M4F_CFLAGS = M4F_ARCH + WARN + ["-Wdouble-promotion", "-Wfloat-conversion", "-O2
                                 "-ffunction-sections", "-fdata-sections"]
 SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g"]
 LIB_SOURCES = ("fxt.c", "fxt_kernels.c")
+
+#: the flags the Crazyflie firmware compiles an out-of-tree app with for the CF2 (STM32F405), release build:
+#: bitcraze/crazyflie-firmware Makefile (ARCH_CFLAGS; -Os -Werror without CONFIG_DEBUG) and
+#: tools/kbuild/Makefile.kbuild (KBUILD_CFLAGS, KBUILD_CPPFLAGS, -include autoconf.h of firmwareINCLUDE)
+CRAZYFLIE_CFLAGS = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-g3", "-fno-math-errno",
+                    "-DARM_MATH_CM4", "-D__FPU_PRESENT=1", "-mfp16-format=ieee", "-Wno-array-bounds",
+                    "-Wno-stringop-overread", "-Wno-stringop-overflow", "-DSTM32F4XX", "-DSTM32F40_41xxx",
+                    "-DHSE_VALUE=8000000", "-DUSE_STDPERIPH_DRIVER", "-Os", "-Werror", "-Wall", "-Wmissing-braces",
+                    "-fno-strict-aliasing", "-ffunction-sections", "-fdata-sections", "-Wdouble-promotion",
+                    "-std=gnu11", "-DCRAZYFLIE_FW", "-D__firmware__", "-fno-exceptions", "-include", "autoconf.h"]
+#: the app's C sources, in its src/ folder
+CRAZYFLIE_SOURCES = ("fxt_crazyflie.c", "fxt.c", "fxt_kernels.c")
 
 #: tool -> the Debian package that provides it
 DEBIAN_PACKAGES = {M4F_CC: "gcc-arm-none-eabi", "newlib (rdimon.specs)": "libnewlib-arm-none-eabi",
@@ -238,3 +251,41 @@ def run_batch(exe_or_runner, records, precision: str, workdir: Path) -> list[tup
     if len(lines) != len(records):
         raise RuntimeError(f"expected {len(records)} result lines, got {len(lines)}:\n{text[-2000:]}")
     return [decode(ln, precision) for ln in lines]
+
+
+# ----------------------------------------------------------------------------- Crazyflie app
+
+def write_crazyflie_stubs(folder: Path) -> Path:
+    """Write fxtsym's minimal firmware headers (:func:`fxtsym.codegen.crazyflie.stub_headers`) into ``folder``."""
+    from .crazyflie import stub_headers
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, text in stub_headers().items():
+        (folder / name).write_text(text)
+    return folder
+
+
+def compile_crazyflie_objects(app: Path, stubs: Path, outdir: Path, extra=()) -> list[Path]:
+    """Compile the app's sources (``app``/src) with the firmware's flags against the headers in ``stubs``."""
+    src = Path(app) / "src"
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    objs = []
+    for s in CRAZYFLIE_SOURCES:
+        obj = outdir / (Path(s).stem + ".o")
+        _run([M4F_CC, *CRAZYFLIE_CFLAGS, *extra, f"-I{stubs}", f"-I{src}", "-c", str(src / s), "-o", str(obj)])
+        objs.append(obj)
+    return objs
+
+
+def compile_crazyflie_qemu(app: Path, stubs: Path, out: Path, extra=()) -> Path:
+    """Link the app with the firmware stand-in driver (codegen/drivers/fxt_cf_driver.c) for QEMU mps2-an386,
+    every source with the firmware's flags."""
+    src = Path(app) / "src"
+    q = CODEGEN_DIR / "qemu"
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _run([M4F_CC, *CRAZYFLIE_CFLAGS, *extra, f"-I{stubs}", f"-I{src}", "--specs=rdimon.specs", "-T",
+          str(q / "mps2_an386.ld"), str(q / "startup.c"), *(str(src / s) for s in CRAZYFLIE_SOURCES),
+          str(CODEGEN_DIR / "drivers" / "fxt_cf_driver.c"), "-lm", "-o", str(out)])
+    return out

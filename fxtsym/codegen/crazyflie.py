@@ -173,14 +173,13 @@ class AppPlan:
     inputs: list
 
 
-def _check_scenario(lib, scenario_path) -> int:
-    rate = lib.control_rate
+def _check_scenario(sc) -> int:
+    """The rules of the target on the scenario (before the slow build); returns the rate in Hz."""
+    rate = float(sc.simulation.control_rate)
     if rate != int(rate) or int(rate) not in FIRMWARE.rates or FIRMWARE.main_loop_hz % int(rate):
         raise InputError(f"control rate {rate:g} Hz of the scenario; rule: the crazyflie target runs the step "
                          f"at one of the firmware's RATE_* that divides its {FIRMWARE.main_loop_hz} Hz loop: "
                          f"{', '.join(str(r) for r in FIRMWARE.rates)} Hz ([simulation] control_rate)")
-    from .. import scenarios as scenario_mod
-    sc = scenario_mod.load(scenario_path) if scenario_path is not None else scenario_mod.load(scenario_mod.default_path())
     rotors = getattr(sc.vehicle, "rotors", None)
     if rotors is None:
         raise InputError("the scenario has no [vehicle.rotors]; rule: the crazyflie target needs the rotors of the "
@@ -189,6 +188,12 @@ def _check_scenario(lib, scenario_path) -> int:
         raise InputError(f"[vehicle.rotors] layout {rotors.layout!r}, spin {list(rotors.spin)}; rule: the firmware's "
                          f"power distribution (power_distribution_quadrotor.c) mixes for layout "
                          f"{FIRMWARE.rotor_layout!r}, spin {list(FIRMWARE.rotor_spin)} (motors M4, M3, M2, M1)")
+    for name in APP_NAMES:
+        _check_name(APP_GROUP, name)
+    return int(rate)
+
+
+def _check_layout(lib):
     have = dict(lib.structs["setpoint"].fields)
     for name, n in SETPOINT_MEMBERS:
         if have.get(name) != n:
@@ -199,18 +204,20 @@ def _check_scenario(lib, scenario_path) -> int:
         if meas.get(name) != len(exprs):
             raise InputError(f"the controller's measurement has {name}={meas.get(name)}; rule: the crazyflie glue "
                              f"maps {', '.join(f'{k}[{len(v[0])}]' for k, v in MEASUREMENT_MAP.items())}")
-    for name in APP_NAMES:
-        _check_name(APP_GROUP, name)
-    return int(rate)
+    if "thrust" not in dict(lib.structs["command"].fields) or dict(lib.structs["command"].fields).get("torque") != 3:
+        raise InputError("the controller's command lacks thrust[1] or torque[3]; rule: control_t's force/torque mode "
+                         "takes them")
 
 
 def plan_app(scenario_path=None, *, hold_ticks: int = DEFAULT_HOLD_TICKS, controller=None) -> AppPlan:
     """Build and check everything for the app (nothing is written)."""
+    from .. import scenarios as scenario_mod
     from .pipeline import plan
     if isinstance(hold_ticks, bool) or not isinstance(hold_ticks, int) or not 0 <= hold_ticks <= 65535:
         raise InputError(f"hold ticks {hold_ticks!r}; rule: an integer 0 .. 65535 (control ticks)")
+    rate = _check_scenario(scenario_mod.load(scenario_path if scenario_path is not None else scenario_mod.default_path()))
     lib = plan(scenario_path, controller=controller)
-    rate = _check_scenario(lib, scenario_path)
+    _check_layout(lib)
     logs, inputs = log_entries(lib.structs, lib.units)
     return AppPlan(library=lib, rate_hz=rate, hold_ticks=hold_ticks, params=param_entries(lib.structs, lib.units),
                    logs=logs, inputs=inputs)
