@@ -422,3 +422,104 @@ def test_error_policy_holds_then_falls_back_until_position_mode_is_entered_again
     assert t[7]["control_mode"] == 0 and t[12]["control_mode"] == 1
     assert t[7]["log"]["fxtApp.failures"] == 3
     assert t[12]["log"]["fxtApp.failures"] == 0 and t[12]["log"]["fxtApp.status"] == 0
+
+
+@pytest.mark.slow
+def test_yaw_angle_unwrapped_and_yaw_rate_integrated_stay_bounded(cf_elf, tmp_path):
+    """Angle mode: psi_d follows np.unwrap of the setpoints (from the vehicle's yaw) across +-180 deg; a
+    huge angle stays finite.  Rate mode at 10,000 deg/s for 200 control ticks: psi_d is the integral
+    modulo 2 pi, continuous, and within 16 pi (moved back by whole turns at the bound)."""
+    veh = _vehicle(Rotation.from_euler("z", 150, degrees=True), p=(0, 0, 0.5), v=(0, 0, 0), acc_g=(0, 0, 0),
+                   gyro_dps=(0, 0, 0))
+    yaw0 = np.deg2rad(150.0)
+    targets = [170.0, 179.0, -179.0, -170.0, 10.0, -100.0, 100.0, -179.9, 179.9, -90.0]
+    idle = _setpoint((DISABLE,) * 7)
+    lines = ["0", _tick_record(0, veh, idle)]
+    lines += [_tick_record(2 * k, veh, _setpoint((ABS, ABS, ABS, 0, 0, ABS), pos=(0, 0, 0.5), yaw=t))
+              for k, t in enumerate(targets)]
+    lines += [_tick_record(0, veh, _setpoint((ABS, ABS, ABS, 0, 0, ABS), pos=(0, 0, 0.5), yaw=3e38))]
+    n_rate, rate = 200, 10000.0
+    lines += [_tick_record(0, veh, idle)]
+    lines += [_tick_record(2 * k, veh, _setpoint((ABS, ABS, ABS, 0, 0, VEL), pos=(0, 0, 0.5), yaw_rate=rate))
+              for k in range(n_rate)]
+    out = _run(cf_elf, lines, tmp_path)[1:]
+    angle = [_parse_tick(ln)["log"] for ln in out[1:1 + len(targets)]]
+    expect = np.unwrap([yaw0] + list(np.deg2rad(targets)))[1:]
+    got = np.array([lg["fxtIn.psi_d"] for lg in angle])
+    assert np.max(np.abs(got - expect)) < 2e-6, (got, expect)
+    assert all(lg["fxtApp.mode"] == MODE_FXT for lg in angle)
+    huge = _parse_tick(out[1 + len(targets)])["log"]
+    assert np.isfinite(huge["fxtIn.psi_d"]) and abs(huge["fxtIn.psi_d"]) <= 16 * np.pi + np.pi
+    assert huge["fxtApp.status"] == 0 and huge["fxtApp.mode"] == MODE_FXT
+    logs = [_parse_tick(ln)["log"] for ln in out[-n_rate:]]
+    psi = np.array([lg["fxtIn.psi_d"] for lg in logs])
+    step = np.deg2rad(rate) * DT
+    ref = yaw0 + step * np.arange(1, n_rate + 1)
+    assert np.all(np.abs(psi) <= 16 * np.pi)
+    assert np.max(np.abs(np.angle(np.exp(1j * (psi - ref))))) < 2e-3          # the integral, modulo 2 pi
+    jumps = np.diff(psi) - step
+    moved = np.abs(jumps) > 1e-3
+    assert 1 <= moved.sum() <= 2 and np.allclose(jumps[moved] / (2 * np.pi), np.round(jumps[moved] / (2 * np.pi)),
+                                                 atol=1e-3)
+    assert np.max(np.abs(jumps[~moved])) < 1e-4                               # continuous in between
+    assert all(lg["fxtIn.psi_d_dot"] == pytest.approx(np.deg2rad(rate), rel=1e-6) for lg in logs)
+
+
+@pytest.mark.slow
+def test_default_policy_falls_back_at_once(cf_elf, app, tmp_path):
+    man = json.loads((app / "manifest.json").read_text())
+    i_mass = 2 + [e["name"] for e in man["target"]["param"]].index("mass")
+    veh = _vehicle(Rotation.identity(), p=(0, 0, 0.5), v=(0, 0, 0), acc_g=(0, 0, 0), gyro_dps=(0, 0, 0))
+    sp = _setpoint((ABS, ABS, ABS, 0, 0, ABS), pos=(0, 0, 0.5))
+    lines = ["0", _tick_record(0, veh, sp), f"3 {i_mass:x} {_hex(-1.0)}", _tick_record(2, veh, sp)]
+    out = _run(cf_elf, lines, tmp_path)
+    first, failed = _parse_tick(out[1]), _parse_tick(out[3])
+    assert first["log"]["fxtApp.mode"] == MODE_FXT and failed["log"]["fxtApp.mode"] == MODE_PID
+    assert failed["log"]["fxtApp.status"] == 7 and failed["pid_calls"] == 1   # FXT_ERR_PARAMS (mass > 0)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (("src/fxt_crazyflie.h", "#define FXT_CF_RATE_HZ RATE_500_HZ", "#define FXT_CF_RATE_HZ RATE_250_HZ"),
+     "FXT_CF_RATE_HZ is not the scenario's control rate"),
+    (("src/fxt_crazyflie.h", "#define FXT_CF_RATE_HZ RATE_500_HZ", "#define FXT_CF_RATE_HZ 300"),
+     "does not divide the firmware's RATE_MAIN_LOOP"),
+    (("src/fxt.h", "#define FXT_QUAV_CONTROL_RATE_HZ 5.0e+02F", "#define FXT_QUAV_CONTROL_RATE_HZ 1.0e+03F"),
+     "generated for another control rate"),
+])
+def test_the_rate_is_checked_at_compile_time(app, tmp_path, edit, match):
+    """The glue refuses to compile when its rate, the scenario's and the controller's disagree."""
+    _require_arm(need_qemu=False)
+    import shutil
+    work = tmp_path / "app"
+    shutil.copytree(app, work)
+    path, old, new = edit
+    text = (work / path).read_text()
+    assert old in text
+    (work / path).write_text(text.replace(old, new))
+    stubs = B.write_crazyflie_stubs(tmp_path / "stubs")
+    with pytest.raises(RuntimeError, match=match):
+        B.compile_crazyflie_objects(work, stubs, tmp_path / "obj")
+
+
+def test_vehicle_file_is_the_scenarios_airframe_and_the_firmwares_motor_order():
+    """fxtsym/vehicles/crazyflie21.toml is the shipped scenario's airframe, and fxtsym's allocation of its
+    rotors gives each firmware motor the force powerDistributionForceTorque computes: fxtsym rotor i is
+    motor 5 - i (the firmware's formula, from power_distribution_quadrotor.c's documented signs, here)."""
+    import tomllib
+    from fxtsym import scenarios
+    from fxtsym.quadrotor.rotors import allocation_numeric, rotor_positions
+    veh = tomllib.loads((ROOT / "fxtsym/vehicles/crazyflie21.toml").read_text())
+    scn = tomllib.loads(SCENARIO.read_text())
+    assert veh["name"] == "crazyflie21" and "crazyflie-firmware" in veh["source"]
+    assert veh["vehicle"] == scn["vehicle"]
+    r = scenarios.load(SCENARIO).vehicle.rotors
+    rx, ry = rotor_positions(r.layout, r.arm)
+    A = allocation_numeric(rx, ry, [s * r.c_tau_f for s in r.spin])
+    a = 0.707106781 * r.arm                          # the firmware's arm = 0.707106781 * ARM_LENGTH
+    signs = {1: (-1, -1, -1), 2: (-1, 1, 1), 3: (1, 1, -1), 4: (1, -1, 1)}   # roll, pitch, yaw parts of M1..M4
+    rng = np.random.default_rng(5)
+    for w in rng.normal(size=(20, 4)) * [0.3, 1e-3, 1e-3, 1e-4]:
+        f = np.linalg.solve(A, w)                    # fxtsym's rotor thrusts for the wrench (T, tau_x, tau_y, tau_z)
+        fw = {m: w[0] / 4 + sr * w[1] / (4 * a) + sp * w[2] / (4 * a) + sy * w[3] / (4 * r.c_tau_f)
+              for m, (sr, sp, sy) in signs.items()}
+        assert np.allclose(f, [fw[4 - i] for i in range(4)], rtol=1e-8, atol=0)   # 0.707106781: 2e-10 from cos 45
