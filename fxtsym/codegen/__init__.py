@@ -9,6 +9,8 @@
 * :mod:`.emulate`   float32 evaluation of an SX Function in generated-code order (the float reference)
 * :mod:`.build`     compiling the generated C (host gcc, arm-none-eabi-gcc) and running it under
   QEMU; used by the tests and ``codegen/bench.py``
+* :mod:`.crazyflie` ``fxtsym generate --target crazyflie``: the Crazyflie out-of-tree controller app
+  (templates/crazyflie/), and fxtsym's minimal firmware headers for its tests
 * :mod:`.native`    building host shared libraries from C text into a per-user, verified cache
   and loading them (``build_library``, ``load_library``); used by the simulator's c backend
 """

@@ -387,9 +387,13 @@ def test_one_tick_of_each_setpoint_mode_against_the_reference(cf_elf, lib, tmp_p
         for f in ref.lay["command"]:
             n = f["name"]
             err[f"log {n}"] = _close(_log_member(log, "fxt", n, f["size"]), cmd[n], f"{label}: LOG fxt.{n}", atol=1e-9)
-        worst[label] = max(err.values())
+        conv = max(v for k, v in err.items() if not k.startswith(("log", "control_t")))
+        cmd_err = max(v for k, v in err.items() if k.startswith(("log", "control_t")))
+        w = worst.get(label, (0.0, 0.0))
+        worst[label] = (max(w[0], conv), max(w[1], cmd_err))
         prev = r
-    print("\nmax error per mode (conversions and command):", {k: f"{v:.2g}" for k, v in worst.items()})
+    print("\nmax abs error per mode (conversions; command and LOG fxt vs CasADi double):",
+          {k: f"{a:.2g}; {b:.2g}" for k, (a, b) in worst.items()})
     assert set(worst) == {label for label, _, _ in cases}
 
 
