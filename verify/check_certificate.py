@@ -39,6 +39,9 @@ def main(argv=None) -> int:
         except (OSError, ValueError) as exc:
             print(f"{p}: cannot read a certificate: {exc}", file=sys.stderr)
             return 2
+        if not isinstance(cert, dict):
+            print(f"{p}: cannot read a certificate: the JSON is a {type(cert).__name__}, not an object", file=sys.stderr)
+            return 2
         ok = checker.check_certificate(cert)
         claim = "phi_lambda > 0 on R" if cert.get("positive") else f"counterexample x = {cert.get('counterexample')!r}"
         print(f"{p}: lambda = {cert.get('lambda')!r}: {claim}: {'VERIFIED' if ok else 'NOT VERIFIED'}")

@@ -37,6 +37,56 @@ def _sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def _is_hex64(x) -> bool:
+    return isinstance(x, str) and re.fullmatch(r"[0-9a-f]{64}", x) is not None
+
+
+def _plain_relative(path) -> bool:
+    """A relative POSIX path that stays inside the folder (no absolute path, no '..', no backslash)."""
+    if not isinstance(path, str) or not path or "\\" in path or "\0" in path or path.startswith("/"):
+        return False
+    return all(part not in ("", ".", "..") for part in path.split("/"))
+
+
+def manifest_problem(m) -> str | None:
+    """What makes ``m`` (parsed JSON) not a manifest of the shape this script reads, or None."""
+    if not isinstance(m, dict):
+        return f"the JSON is a {type(m).__name__}, not an object"
+    for key in ("artifacts", "sources"):
+        rows = m.get(key, [])
+        if not isinstance(rows, list):
+            return f"{key!r} is not a list"
+        for i, row in enumerate(rows):
+            if not isinstance(row, dict) or not _plain_relative(row.get("path")) or not _is_hex64(row.get("sha256")):
+                return f"{key}[{i}] is not {{path: a relative path inside the folder, sha256: 64 hex digits}}"
+    layout = m.get("layout", {})
+    if not isinstance(layout, dict):
+        return "'layout' is not an object"
+    for kind, fields in layout.items():
+        if not isinstance(fields, list) or not all(
+                isinstance(f, dict) and isinstance(f.get("size"), int) and not isinstance(f.get("size"), bool)
+                and f["size"] >= 0 for f in fields):
+            return f"layout[{kind!r}] is not a list of fields with a whole size"
+    if "source_sha256" in m and not _is_hex64(m["source_sha256"]):
+        return "'source_sha256' is not 64 hex digits"
+    return None
+
+
+def _read_text(path: Path) -> str:
+    """The text of a file, or '' when it is missing or cannot be read as UTF-8 (the checks then fail)."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, ValueError):
+        return ""
+
+
+def _file_sha(path: Path) -> str | None:
+    try:
+        return _sha(path.read_bytes()) if path.is_file() else None
+    except OSError:
+        return None
+
+
 def check(folder: Path, sources: Path | None, compile_: bool) -> list[tuple[bool, str]]:
     out = []
     mf = folder / "manifest.json"
@@ -44,8 +94,11 @@ def check(folder: Path, sources: Path | None, compile_: bool) -> list[tuple[bool
         m = json.loads(mf.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         return [(False, f"{mf}: cannot read the manifest: {exc}")]
+    problem = manifest_problem(m)
+    if problem:
+        return [(False, f"{mf}: not a generate manifest: {problem}")]
     listed = {a["path"]: a["sha256"] for a in m.get("artifacts", [])}
-    bad = [p for p, h in listed.items() if not (folder / p).is_file() or _sha((folder / p).read_bytes()) != h]
+    bad = [p for p, h in listed.items() if _file_sha(folder / p) != h]
     out.append((not bad, f"{len(listed)} artifacts have the sha256 of the manifest"
                 + (f"; wrong or missing: {bad[:5]}" if bad else "")))
     present = {p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file()} - {"manifest.json"}
@@ -60,7 +113,7 @@ def check(folder: Path, sources: Path | None, compile_: bool) -> list[tuple[bool
                                               "listed source hashes"))
     for prec in ("double", "float"):
         h = folder / prec / "fxt.h"
-        text = h.read_text(encoding="utf-8") if h.is_file() else ""
+        text = _read_text(h)
         mm = re.search(r'#define FXT_SOURCE_SHA256 "([0-9a-f]{64})"', text)
         out.append((bool(mm) and mm.group(1) == src_sha, f"{prec}/fxt.h: FXT_SOURCE_SHA256 is the manifest's"))
         wrong = []
@@ -71,8 +124,7 @@ def check(folder: Path, sources: Path | None, compile_: bool) -> list[tuple[bool
                 wrong.append(kind)
         out.append((not wrong, f"{prec}/fxt.h: struct sizes equal the manifest's layout" + (f"; wrong: {wrong}" if wrong else "")))
     if sources is not None:
-        stale = [r["path"] for r in m.get("sources", [])
-                 if not (sources / r["path"]).is_file() or _sha((sources / r["path"]).read_bytes()) != r["sha256"]]
+        stale = [r["path"] for r in m.get("sources", []) if _file_sha(sources / r["path"]) != r["sha256"]]
         out.append((not stale, f"up to date with the sources in {sources}" + (f"; changed: {stale[:5]}" if stale else "")))
     if compile_:
         cc = shutil.which("gcc")
