@@ -14,16 +14,14 @@ from __future__ import annotations
 
 import json
 import math
-import matplotlib
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import sympy as sp  # noqa: E402
+import numpy as np
+import sympy as sp
 
-from .. import scenarios as S  # noqa: E402
-from .engine import simulate  # noqa: E402
-from .metrics import metrics  # noqa: E402
+from .. import scenarios as S
+from .engine import simulate
+from .figures import new_figure
+from .metrics import metrics
 
 __all__ = ["step_halving", "response_times", "run_sweeps", "RATES"]
 
@@ -162,7 +160,7 @@ def law_sweep(scn, art):
 
 
 def _plot(rows, xkey, ykeys, folder, name, xlabel, logx=False):
-    fig, ax = plt.subplots(len(ykeys), 1, figsize=(7, 2.2 * len(ykeys)), sharex=True)
+    fig, ax = new_figure(len(ykeys), 1, figsize=(7, 2.2 * len(ykeys)), sharex=True)
     ax = np.atleast_1d(ax)
     xs = [r[xkey] for r in rows]
     for a, k in zip(ax, ykeys):
@@ -180,7 +178,6 @@ def _plot(rows, xkey, ykeys, folder, name, xlabel, logx=False):
     fig.tight_layout()
     with folder.open(name) as fh:
         fig.savefig(fh, format="png", dpi=100, metadata={"Software": None})
-    plt.close(fig)
 
 
 def run_sweeps(scn, art, backend, out) -> dict:

@@ -3,30 +3,48 @@
 Each PNG is written through :class:`fxtsym.core.files.OutputFolder` (temporary name, then rename)."""
 from __future__ import annotations
 
-import matplotlib
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from .engine import SimResult
 
-from .engine import SimResult  # noqa: E402
-
-__all__ = ["write_figures"]
+__all__ = ["write_figures", "new_figure"]
 
 _AX = ("x", "y", "z")
+
+
+def new_figure(nrows, ncols, figsize, sharex=False):
+    """A figure and its axes, made without pyplot.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        The grid of axes.
+    figsize : tuple of float
+        Width and height in inches.
+    sharex : bool
+        Whether the axes share the x axis.
+
+    Returns
+    -------
+    (matplotlib.figure.Figure, axes)
+        No global backend is chosen (a notebook that imports fxtsym keeps its own); ``savefig`` draws a PNG
+        with the Agg canvas it picks for the format.
+    """
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, sharex=sharex)
 
 
 def _save(fig, folder, name):
     fig.tight_layout()
     with folder.open(name) as fh:
         fig.savefig(fh, format="png", dpi=110, metadata={"Software": None})
-    plt.close(fig)
 
 
 def write_figures(r: SimResult, out) -> list:
     """The four figures of ``r`` into ``out`` (an :class:`~fxtsym.core.files.OutputFolder`); their names."""
     t = r.t
     files = []
-    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, ax = new_figure(2, 1, figsize=(7, 6), sharex=True)
     for i in range(3):
         ax[0].plot(t, r.cmd("e_p")[:, i], label=f"$e_{{p,{_AX[i]}}}$")
         ax[1].plot(t, r.cmd("e_v")[:, i], label=f"$e_{{v,{_AX[i]}}}$")
@@ -42,7 +60,7 @@ def write_figures(r: SimResult, out) -> list:
     files.append("fig2_position_velocity_errors.png")
 
     q = r.cmd("q_e")
-    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, ax = new_figure(2, 1, figsize=(7, 6), sharex=True)
     ax[0].plot(t, q[:, 0])
     ax[0].set_ylabel(r"a) scalar part $\eta$")
     for i in range(3):
@@ -56,7 +74,7 @@ def write_figures(r: SimResult, out) -> list:
     _save(fig, out, "fig3_attitude_error.png")
     files.append("fig3_attitude_error.png")
 
-    fig, ax = plt.subplots(1, 1, figsize=(7, 3.5))
+    fig, ax = new_figure(1, 1, figsize=(7, 3.5))
     for i in range(3):
         ax.plot(t, r.cmd("e_omega")[:, i], lw=0.7, label=rf"$e_{{\omega,{_AX[i]}}}$")
     ax.set_ylabel(r"$e_\omega$ (rad/s)")
@@ -67,7 +85,7 @@ def write_figures(r: SimResult, out) -> list:
     _save(fig, out, "fig4_angular_velocity_error.png")
     files.append("fig4_angular_velocity_error.png")
 
-    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, ax = new_figure(2, 1, figsize=(7, 6), sharex=True)
     ax[0].plot(t, r.cmd("thrust"), lw=0.7)
     ax[0].set_ylabel("thrust f (N)")
     for i in range(3):
@@ -82,7 +100,7 @@ def write_figures(r: SimResult, out) -> list:
     files.append("commands_thrust_torque.png")
 
     if r.rotor is not None:
-        fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        fig, ax = new_figure(2, 1, figsize=(7, 6), sharex=True)
         f = r.rotor_cmd("rotor_thrust")
         for i in range(4):
             ax[0].plot(t, f[:, i], lw=0.6, label=f"rotor {i + 1} (command)")
