@@ -4,7 +4,7 @@ Layers, lowest first (a module may import from its own subpackage and from lower
 two subpackages on the same layer do not import each other)::
 
     core  <-  quadrotor  <-  baselines  <-  scenarios  <-  verify, codegen  <-  sim
-          <-  campaign, integrations  <-  cli
+          <-  campaign, integrations  <-  api  <-  cli
 
 The import graph is read from the source with :mod:`ast` (every ``import``, including those
 inside functions), independently of fxtsym's own import scanner in ``fxtsym.codegen.sources``.
@@ -21,7 +21,7 @@ import pytest
 PKG = Path(__file__).resolve().parents[1] / "fxtsym"
 
 LAYERS = [("core",), ("quadrotor",), ("baselines",), ("scenarios",), ("verify", "codegen"), ("sim",),
-          ("campaign", "integrations"), ("cli",)]
+          ("campaign", "integrations"), ("api",), ("cli",)]
 LEVEL = {name: i for i, names in enumerate(LAYERS) for name in names}
 
 
@@ -89,8 +89,8 @@ def test_imports_flow_one_way():
             sub = "cli"
         for d in deps:
             dsub = _subpackage(d)
-            if m == "fxtsym":          # the package root may only import the bottom layer
-                if dsub != "core":
+            if m == "fxtsym":          # the package root: the bottom layer and the public calls (api) only
+                if dsub not in ("core", "api"):
                     bad.append(f"{m} -> {d}")
                 continue
             if dsub is None or dsub == sub:

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from ..core.version import __version__
 from ..core import interrupt
 from ..core.errors import InputError
 from ..core.files import OutputFolder, atomic_write

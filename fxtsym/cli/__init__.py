@@ -26,7 +26,7 @@ def _modules():
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .. import __version__
+    from ..core.version import __version__
     parser = argparse.ArgumentParser(
         prog="fxtsym",
         description="Fixed-time sliding-mode quadrotor control (the paper's laws) as checked "

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from .. import __version__
+from ..core.version import __version__
 from ..core.errors import InputError
 from ..quadrotor import conventions
 from . import capi, emit, ranges

@@ -249,9 +249,19 @@ def read_toml(file: Path, error=ScenarioError, what: str = "scenario") -> dict:
     finally:
         os.close(fd)
     try:
-        return tomllib.loads(raw.decode("utf-8"))
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise error(file, "-", "is not UTF-8 text") from None
+    return read_toml_text(text, file, error, what)
+
+
+def read_toml_text(text: str, file="<text>", error=ScenarioError, what: str = "scenario") -> dict:
+    """The table of TOML text (at most MAX_FILE_BYTES of UTF-8, valid TOML, not nested too deeply); otherwise
+    ``error(file, "-", rule)``."""
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_FILE_BYTES:
+        raise error(file, "-", f"is larger than {MAX_FILE_BYTES:,} bytes; rule: at most that")
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(file, "-", f"is not valid TOML: {exc}") from None
     except (RecursionError, MemoryError):
