@@ -15,6 +15,9 @@ from pathlib import Path
 __all__ = ["package_root", "module_file", "import_closure", "source_files", "hash_files"]
 
 PACKAGE = "fxtsym"
+#: the layers above the generator that the package root re-exports (the public calls and the command line):
+#: they call the generator and never shape what it writes, so their files are not among its sources
+ABOVE_GENERATOR = ("fxtsym.api", "fxtsym.cli")
 
 
 def package_root() -> Path:
@@ -55,11 +58,14 @@ def _imports(mod: str, path: Path):
 
 
 def import_closure(entries) -> list[str]:
-    """Modules of the fxtsym package reachable from ``entries`` (module names), sorted."""
+    """Modules of the fxtsym package reachable from ``entries`` (module names), sorted; the modules of
+    :data:`ABOVE_GENERATOR` are not followed."""
     seen, todo = set(), list(entries)
     while todo:
         mod = todo.pop()
         if mod in seen or not (mod == PACKAGE or mod.startswith(PACKAGE + ".")):
+            continue
+        if any(mod == top or mod.startswith(top + ".") for top in ABOVE_GENERATOR):
             continue
         path = module_file(mod)
         if path is None:
