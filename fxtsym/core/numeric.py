@@ -67,15 +67,54 @@ def _evaluate(name: str, x, lam) -> np.ndarray:
 
 
 def tau(x, lam) -> np.ndarray:
-    """tau(x, lambda) of (5) (reconstructed), elementwise; saturates at +-DBL_MAX."""
+    """tau(x, lambda) of (5) (reconstructed), elementwise.
+
+    Parameters
+    ----------
+    x : array_like
+        The argument (float64; broadcast against ``lam``).
+    lam : array_like
+        lambda of (5), the exponent's rate (the paper's lambda_x1, lambda_s, ...).
+
+    Returns
+    -------
+    numpy.ndarray
+        tau(x, lambda); finite for every finite input, saturating at +-DBL_MAX where the true value exceeds it.
+    """
     return _evaluate("tau", x, lam)
 
 
 def phi(x, lam) -> np.ndarray:
-    """phi_lambda(x) of (11) = d tau/dx, elementwise; phi(0) = 1/tanh(1)."""
+    """phi_lambda(x) of (11) = d tau/dx, elementwise.
+
+    Parameters
+    ----------
+    x : array_like
+        The argument (float64; broadcast against ``lam``).
+    lam : array_like
+        lambda of (5) and (11).
+
+    Returns
+    -------
+    numpy.ndarray
+        phi_lambda(x), exact at the removable singularity: phi(0) = 1/tanh(1).
+    """
     return _evaluate("phi", x, lam)
 
 
 def h(s, lam) -> np.ndarray:
-    """h(s) = |s|^(lambda tanh(s^2)) of (21), elementwise; h(0) = 1."""
+    """h(s) = |s|^(lambda tanh(s^2)) of (21), elementwise.
+
+    Parameters
+    ----------
+    s : array_like
+        The sliding variable (float64; broadcast against ``lam``).
+    lam : array_like
+        lambda of (21) (the paper's lambda_s).
+
+    Returns
+    -------
+    numpy.ndarray
+        h(s), exact at the removable singularity: h(0) = 1.
+    """
     return _evaluate("h", s, lam)
