@@ -197,6 +197,7 @@ def test_generated_readme_names_the_variant(gen):
     assert "## Variant: geometric" in txt and "## Mixer" in txt
 
 
+@pytest.mark.qemu
 def test_float_library_with_mixer_builds_for_m4f_in_single_precision(gen, tmp_path):
     """The rotor scenario's float library (step and mixer) under the Cortex-M4F flags: single precision only."""
     require_m4f(need_qemu=False)

@@ -30,6 +30,8 @@ import pytest
 
 from conftest import REPO, require_campaign_extra, require_tool
 
+pytestmark = pytest.mark.dask            # every test here starts a Dask LocalCluster (the `make test-fast` tier leaves it out)
+
 CLI = [sys.executable, "-m", "fxtsym.cli"]
 
 SPEC = '''name = "reduced"

@@ -18,6 +18,8 @@ from test_codegen_common import (ROOT, STEP_FLOAT_RTOL, float_close, gen_dir, ho
 from fxtsym.codegen import build as B
 from fxtsym.core.numeric import scalar_function
 
+pytestmark = pytest.mark.qemu            # every test here builds for or runs on the emulated Cortex-M4F (the `make test-fast` tier leaves it out)
+
 
 @pytest.fixture(scope="module")
 def m4f_elf(gen_dir, tmp_path_factory):  # noqa: F811

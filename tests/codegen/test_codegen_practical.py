@@ -221,6 +221,7 @@ def test_mixer_non_finite_command_gives_the_safe_rotor_command(prec, drivers, tm
         assert out[RS["saturated"]][0] == 1.0 and np.all(np.isfinite(out))
 
 
+@pytest.mark.qemu
 def test_m4f_build_is_single_precision_and_small(prac_dir, tmp_path):
     require_m4f(need_qemu=False)
     objs = B.compile_m4f_objects(prac_dir, tmp_path / "m4f")

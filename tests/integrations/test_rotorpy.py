@@ -36,6 +36,8 @@ from fxtsym.quadrotor.rotors import allocation_numeric  # noqa: E402
 from fxtsym.sim.artifacts import load_artifacts  # noqa: E402
 from fxtsym.sim.engine import simulate  # noqa: E402
 
+pytestmark = pytest.mark.rotorpy            # every test here flies in RotorPy (the `make test-fast` tier leaves it out)
+
 GEN = REPO / "generated"
 PRACTICAL = S.shipped("paper_vehicle_practical")
 
