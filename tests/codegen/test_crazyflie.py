@@ -149,6 +149,7 @@ def test_a_too_long_name_is_refused():
 
 # ----------------------------------------------------------------------------- the firmware's compiler
 
+@pytest.mark.qemu
 def test_app_compiles_with_the_firmware_flags(app, tmp_path):
     _require_arm(need_qemu=False)
     stubs = B.write_crazyflie_stubs(tmp_path / "stubs")
@@ -286,7 +287,7 @@ def _run(elf, lines, work):
     return out
 
 
-@pytest.mark.slow
+@pytest.mark.qemu
 def test_params_read_back_the_scenario_defaults(cf_elf, lib, tmp_path):
     out = _run(cf_elf, ["0", "2"], tmp_path)
     assert out[0] == "test 1"
@@ -302,7 +303,7 @@ def test_params_read_back_the_scenario_defaults(cf_elf, lib, tmp_path):
     assert got["fxtApp.holdTicks"] == CF.DEFAULT_HOLD_TICKS and got["fxtApp.maxLead"] == CF.MAX_LEAD_M
 
 
-@pytest.mark.slow
+@pytest.mark.qemu
 def test_one_tick_of_each_setpoint_mode_against_the_reference(cf_elf, lib, tmp_path):
     ref = Reference(lib)
     rng = np.random.default_rng(19)
@@ -397,7 +398,7 @@ def test_one_tick_of_each_setpoint_mode_against_the_reference(cf_elf, lib, tmp_p
     assert set(worst) == {label for label, _, _ in cases}
 
 
-@pytest.mark.slow
+@pytest.mark.qemu
 def test_error_policy_holds_then_falls_back_until_position_mode_is_entered_again(cf_elf, app, tmp_path):
     """mass := NaN makes the step fail (FXT_ERR_NONFINITE): the last good command is held for holdTicks
     control ticks, then the PID controller flies, also after mass is restored, until re-entry."""
@@ -428,7 +429,7 @@ def test_error_policy_holds_then_falls_back_until_position_mode_is_entered_again
     assert t[12]["log"]["fxtApp.failures"] == 0 and t[12]["log"]["fxtApp.status"] == 0
 
 
-@pytest.mark.slow
+@pytest.mark.qemu
 def test_yaw_angle_unwrapped_and_yaw_rate_integrated_stay_bounded(cf_elf, tmp_path):
     """Angle mode: psi_d follows np.unwrap of the setpoints (from the vehicle's yaw) across +-180 deg; a
     huge angle stays finite.  Rate mode at 10,000 deg/s for 200 control ticks: psi_d is the integral
@@ -469,7 +470,7 @@ def test_yaw_angle_unwrapped_and_yaw_rate_integrated_stay_bounded(cf_elf, tmp_pa
     assert all(lg["fxtIn.psi_d_dot"] == pytest.approx(np.deg2rad(rate), rel=1e-6) for lg in logs)
 
 
-@pytest.mark.slow
+@pytest.mark.qemu
 def test_default_policy_falls_back_at_once(cf_elf, app, tmp_path):
     man = json.loads((app / "manifest.json").read_text())
     i_mass = 2 + [e["name"] for e in man["target"]["param"]].index("mass")
@@ -482,6 +483,7 @@ def test_default_policy_falls_back_at_once(cf_elf, app, tmp_path):
     assert failed["log"]["fxtApp.status"] == 7 and failed["pid_calls"] == 1   # FXT_ERR_PARAMS (mass > 0)
 
 
+@pytest.mark.qemu
 @pytest.mark.parametrize("edit, match", [
     (("src/fxt_crazyflie.h", "#define FXT_CF_RATE_HZ RATE_500_HZ", "#define FXT_CF_RATE_HZ RATE_250_HZ"),
      "FXT_CF_RATE_HZ is not the scenario's control rate"),
