@@ -10,7 +10,8 @@ HELP = "emit C99 kernels + C API (double and float), .casadi files and manifest.
 
 def configure(parser):
     parser.add_argument("--scenario", metavar="FILE", default=None,
-                        help="scenario TOML file (default: the shipped paper scenario)")
+                        help="scenario TOML file (default: the shipped paper scenario; with --target crazyflie the shipped "
+                             "Crazyflie 2.1 scenario, fxtsym/scenarios/crazyflie21_practical.toml)")
     parser.add_argument("--out", metavar="DIR", default=None,
                         help="output folder, replaced as a whole (default: the repository's generated/)")
     parser.add_argument("--target", choices=("library", "crazyflie"), default="library",

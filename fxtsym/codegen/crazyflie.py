@@ -29,7 +29,7 @@ from ..quadrotor import conventions
 from .emit import float_literal
 from .output import MARKER, write_tree
 
-__all__ = ["FIRMWARE", "Firmware", "AppPlan", "plan_app", "render_app", "generate_app", "stub_headers",
+__all__ = ["default_scenario", "FIRMWARE", "Firmware", "AppPlan", "plan_app", "render_app", "generate_app", "stub_headers",
            "template_files", "element_names", "param_entries", "log_entries", "STUB_HEADERS", "TEMPLATES",
            "MEASUREMENT_MAP", "SETPOINT_MEMBERS", "DEFAULT_HOLD_TICKS"]
 
@@ -209,13 +209,22 @@ def _check_layout(lib):
                          "takes them")
 
 
+def default_scenario() -> Path:
+    """The shipped scenario of the app: the Crazyflie 2.1 (``fxtsym/scenarios/crazyflie21_practical.toml``)."""
+    from importlib import resources
+    return Path(str(resources.files("fxtsym.scenarios") / "crazyflie21_practical.toml"))
+
+
 def plan_app(scenario_path=None, *, hold_ticks: int = DEFAULT_HOLD_TICKS, controller=None) -> AppPlan:
-    """Build and check everything for the app (nothing is written)."""
+    """Build and check everything for the app (nothing is written); the scenario defaults to
+    :func:`default_scenario`."""
     from .. import scenarios as scenario_mod
     from .pipeline import plan
     if isinstance(hold_ticks, bool) or not isinstance(hold_ticks, int) or not 0 <= hold_ticks <= 65535:
         raise InputError(f"hold ticks {hold_ticks!r}; rule: an integer 0 .. 65535 (control ticks)")
-    rate = _check_scenario(scenario_mod.load(scenario_path if scenario_path is not None else scenario_mod.default_path()))
+    if scenario_path is None:
+        scenario_path = default_scenario()
+    rate = _check_scenario(scenario_mod.load(scenario_path))
     lib = plan(scenario_path, controller=controller)
     _check_layout(lib)
     logs, inputs = log_entries(lib.structs, lib.units)

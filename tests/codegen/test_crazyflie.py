@@ -39,7 +39,8 @@ DISABLE, ABS, VEL = 0, 1, 2
 @pytest.fixture(scope="module")
 def app(tmp_path_factory):
     out = tmp_path_factory.mktemp("cf") / "app"
-    CF.generate_app(out, SCENARIO)
+    man = CF.generate_app(out)                    # the target's default scenario: the shipped Crazyflie 2.1
+    assert man["scenario"]["file"] == "fxtsym/scenarios/crazyflie21_practical.toml"
     return out
 
 
