@@ -18,7 +18,7 @@ from .sources import package_root
 __all__ = ["CODEGEN_DIR", "HOST_CFLAGS", "M4F_ARCH", "M4F_CFLAGS", "SANITIZE", "missing_m4f_tools",
            "compile_host", "compile_m4f", "compile_m4f_objects", "run_qemu", "qemu_command", "Driver",
            "to_hex", "from_hex", "DEBIAN_PACKAGES", "check_single_precision", "run_batch", "CRAZYFLIE_CFLAGS",
-           "write_crazyflie_stubs", "compile_crazyflie_objects", "compile_crazyflie_qemu"]
+           "write_crazyflie_stubs", "compile_crazyflie_objects", "compile_crazyflie_qemu", "compile_crazyflie_host"]
 
 CODEGEN_DIR = package_root() / "codegen"
 HOST_CC = os.environ.get("FXT_HOST_CC", "gcc")
@@ -288,4 +288,19 @@ def compile_crazyflie_qemu(app: Path, stubs: Path, out: Path, extra=()) -> Path:
     _run([M4F_CC, *CRAZYFLIE_CFLAGS, *extra, f"-I{stubs}", f"-I{src}", "--specs=rdimon.specs", "-T",
           str(q / "mps2_an386.ld"), str(q / "startup.c"), *(str(src / s) for s in CRAZYFLIE_SOURCES),
           str(CODEGEN_DIR / "drivers" / "fxt_cf_driver.c"), "-lm", "-o", str(out)])
+    return out
+
+
+def compile_crazyflie_host(app: Path, stubs: Path, out: Path, *, sanitize: bool = True) -> Path:
+    """The app with the firmware stand-in driver for the host (gnu11, -Wall -Werror -Wdouble-promotion,
+    with AddressSanitizer and UndefinedBehaviorSanitizer by default).  The driver walks the PARAM/LOG
+    sections entry by entry, so ASan must not pad the globals (``asan-globals=0``)."""
+    src = Path(app) / "src"
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    flags = ["-std=gnu11", "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-O1", "-include", "autoconf.h"]
+    san = [*SANITIZE, "--param", "asan-globals=0"] if sanitize else []
+    _run([HOST_CC, *flags, *san, f"-I{stubs}", f"-I{src}",
+          *(str(src / s) for s in CRAZYFLIE_SOURCES), str(CODEGEN_DIR / "drivers" / "fxt_cf_driver.c"), "-lm",
+          "-o", str(out)])
     return out

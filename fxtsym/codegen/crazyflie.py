@@ -64,6 +64,8 @@ APP_NAMES = ("holdTicks", "maxLead", "mode", "status", "failures")
 DEFAULT_HOLD_TICKS = 0
 MAX_LEAD_M, MAX_LEAD_LIMIT_M = 1.0, 100.0
 YAW_BOUND_RAD = 16 * 3.141592653589793
+#: |velocity setpoint| (m/s) and |acceleration estimate| (G) clamped to this before rotating or scaling
+INPUT_LIMIT = 1e6
 
 #: the setpoint members the glue writes (fxt_crazyflie.c.in), with their sizes
 SETPOINT_MEMBERS = (("p_d", 3), ("v_d", 3), ("a_d", 3), ("psi_d", 1), ("psi_d_dot", 1))
@@ -258,7 +260,8 @@ def render_app(p: AppPlan) -> dict:
     common = dict(scenario=p.library.scenario_name, firmware_commit=FIRMWARE.commit, rate_hz=p.rate_hz,
                   rate_macro=f"RATE_{p.rate_hz}_HZ", dt=float_literal(1.0 / p.rate_hz), hold_ticks=p.hold_ticks,
                   max_lead=float_literal(MAX_LEAD_M), max_lead_limit=float_literal(MAX_LEAD_LIMIT_M),
-                  yaw_bound=float_literal(YAW_BOUND_RAD), param_group=PARAM_GROUP, log_group=LOG_GROUP,
+                  yaw_bound=float_literal(YAW_BOUND_RAD), input_limit=float_literal(INPUT_LIMIT),
+                  param_group=PARAM_GROUP, log_group=LOG_GROUP,
                   in_group=IN_GROUP, app_group=APP_GROUP, gravity_si=float_literal(FIRMWARE.gravity), app="fxtsym")
     objects = " ".join(sorted(Path(n).stem + ".o" for n in ("fxt_crazyflie.c",) + LIBRARY_FILES if n.endswith(".c")))
     text = {

@@ -530,3 +530,72 @@ def test_vehicle_file_is_the_scenarios_airframe_and_the_firmwares_motor_order():
         fw = {m: w[0] / 4 + sr * w[1] / (4 * a) + sp * w[2] / (4 * a) + sy * w[3] / (4 * r.c_tau_f)
               for m, (sr, sp, sy) in signs.items()}
         assert np.allclose(f, [fw[4 - i] for i in range(4)], rtol=1e-8, atol=0)   # 0.707106781: 2e-10 from cos 45
+
+
+def _extreme(rng, n):
+    """n finite float32 values: 0, -0, subnormals, +-FLT_MAX and log-uniform magnitudes up to it."""
+    fmax = float(np.finfo(np.float32).max)
+    special = [0.0, -0.0, 1e-45, -1e-40, fmax, -fmax, 1e38, -3e37, 1.0, -1.0]
+    v = np.sign(rng.standard_normal(n)) * 10.0 ** rng.uniform(-45, 38.5, n)
+    v = np.clip(v, -fmax, fmax)
+    pick = rng.random(n) < 0.2
+    v[pick] = rng.choice(special, pick.sum())
+    return [float(np.float32(x)) for x in v]
+
+
+def _crafted_records():
+    """The finite inputs that overflow a naive glue: a body-frame velocity of +-FLT_MAX rotated by 45 deg,
+    an acceleration of FLT_MAX G, a velocity of FLT_MAX integrated from FLT_MAX, a yaw rate of FLT_MAX."""
+    fmax = float(np.finfo(np.float32).max)
+    veh = _vehicle(Rotation.from_euler("z", 45, degrees=True), p=(fmax, -fmax, fmax), v=(fmax, fmax, -fmax),
+                   acc_g=(fmax, -fmax, fmax), gyro_dps=(fmax, -fmax, fmax))
+    sp = _setpoint((VEL, VEL, VEL, 0, 0, VEL), vel=(fmax, -fmax, fmax), yaw_rate=fmax, body=True)
+    sp2 = _setpoint((VEL, VEL, VEL, 0, 0, ABS), vel=(-fmax, fmax, -fmax), yaw=-fmax, body=True,
+                    pos=(fmax, fmax, -fmax), acc=(fmax, -fmax, fmax))
+    return [_tick_record(2 * k, veh, s) for k, s in enumerate((sp, sp, sp2, sp2))]
+
+
+def _fuzz_records(seed, n):
+    rng = np.random.default_rng(seed)
+    lines = ["0"] + _crafted_records()
+    for k in range(n - len(lines) + 1):
+        vals = _extreme(rng, 38)
+        veh = dict(att=vals[0:3], q=vals[3:7], p=vals[7:10], v=vals[10:13], acc=vals[13:16], sacc=vals[16:19],
+                   gyro=vals[19:22])
+        modes = tuple(int(m) for m in rng.choice([ABS, VEL], 3)) + (0, 0, int(rng.choice([DISABLE, ABS, VEL])))
+        sp = dict(mode=modes + (DISABLE,), att=(vals[22], vals[23], 0.0), yaw=vals[24], yaw_rate=vals[25],
+                  pos=vals[26:29], vel=vals[29:32], acc=vals[32:35], body=bool(rng.random() < 0.5))
+        lines.append(_tick_record(2 * k, veh, sp))
+    return lines
+
+
+def _check_fuzz_output(out, n):
+    assert out[0] == "test 1" and len(out) == n + 1
+    for line in out[1:]:
+        r = _parse_tick(line)
+        bad = [k for k, v in r["log"].items() if isinstance(v, float) and not np.isfinite(v)]
+        assert not bad and np.all(np.isfinite(r["control"])), (bad, line[:300])
+        # every finite input is taken: the step succeeds, fxtsym's command drives the motors
+        assert r["log"]["fxtApp.status"] == 0 and r["log"]["fxtApp.mode"] == MODE_FXT, line[:300]
+        assert abs(r["log"]["fxtIn.psi_d"]) <= 16 * np.pi
+
+
+@pytest.mark.qemu
+def test_every_finite_input_gives_finite_outputs_on_the_m4f(cf_elf, tmp_path):
+    """Hostile but finite firmware inputs (up to +-FLT_MAX, subnormals, zero quaternions) in every position
+    mode: every LOG value and control_t stay finite, and the controller takes them (FXT_OK)."""
+    n = 300
+    _check_fuzz_output(_run(cf_elf, _fuzz_records(23, n), tmp_path), n)
+
+
+def test_every_finite_input_gives_finite_outputs_with_sanitizers(app, tmp_path):
+    """The same on the host, built with AddressSanitizer and UndefinedBehaviorSanitizer."""
+    require_tool("gcc", "gcc")
+    stubs = B.write_crazyflie_stubs(tmp_path / "stubs")
+    exe = B.compile_crazyflie_host(app, stubs, tmp_path / "cf_host")
+    n = 1000
+    f = tmp_path / "records.txt"
+    f.write_text("".join(ln + "\n" for ln in _fuzz_records(29, n)))
+    res = subprocess.run([str(exe), str(f)], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-3000:]
+    _check_fuzz_output([ln for ln in res.stdout.splitlines() if ln.strip()], n)
