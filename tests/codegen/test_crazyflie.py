@@ -37,9 +37,16 @@ DISABLE, ABS, VEL = 0, 1, 2
 
 
 @pytest.fixture(scope="module")
-def app(tmp_path_factory):
+def app_plan():
+    return CF.plan_app()                          # the target's default scenario: the shipped Crazyflie 2.1
+
+
+@pytest.fixture(scope="module")
+def app(app_plan, tmp_path_factory):
+    from fxtsym.codegen.output import write_tree
     out = tmp_path_factory.mktemp("cf") / "app"
-    man = CF.generate_app(out)                    # the target's default scenario: the shipped Crazyflie 2.1
+    write_tree(out, CF.render_app(app_plan))
+    man = json.loads((out / "manifest.json").read_text())
     assert man["scenario"]["file"] == "fxtsym/scenarios/crazyflie21_practical.toml"
     return out
 
@@ -104,7 +111,16 @@ def test_param_and_log_entries_cover_the_manifest(app):
     assert len(set(names)) == len(names)
 
 
+def test_hold_ticks_option_sets_the_default_policy(app_plan):
+    import dataclasses
+    files = CF.render_app(dataclasses.replace(app_plan, hold_ticks=25))
+    assert b"#define FXT_CF_HOLD_TICKS 25\n" in files["src/fxt_crazyflie.h"]
+    assert json.loads(files["manifest.json"])["target"]["hold_ticks"] == 25
+    assert b"#define FXT_CF_HOLD_TICKS 0\n" in CF.render_app(app_plan)["src/fxt_crazyflie.h"]
+
+
 def test_generation_is_deterministic(app, tmp_path):
+    """generate_app (plan, render, write) again, from the scenario's path: the same bytes."""
     again = tmp_path / "again"
     CF.generate_app(again, SCENARIO)
     for p in app.rglob("*"):
