@@ -3,7 +3,7 @@
 Layers, lowest first (a module may import from its own subpackage and from lower layers only;
 two subpackages on the same layer do not import each other)::
 
-    core  <-  quadrotor  <-  baselines  <-  scenarios  <-  verify, codegen  <-  sim
+    core, vehicles  <-  quadrotor  <-  baselines  <-  scenarios  <-  verify, codegen  <-  sim, design
           <-  campaign, integrations  <-  cli
 
 The import graph is read from the source with :mod:`ast` (every ``import``, including those
@@ -20,7 +20,7 @@ import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "fxtsym"
 
-LAYERS = [("core",), ("quadrotor",), ("baselines",), ("scenarios",), ("verify", "codegen"), ("sim",),
+LAYERS = [("core", "vehicles"), ("quadrotor",), ("baselines",), ("scenarios",), ("verify", "codegen"), ("sim", "design"),
           ("campaign", "integrations"), ("cli",)]
 LEVEL = {name: i for i, names in enumerate(LAYERS) for name in names}
 
