@@ -5,11 +5,13 @@ Not in the paper (which assumes any wrench, at once).  The controller is a casca
 eps' = 1/2 e_omega for small errors) and the position loop ((14), (20): surface pole beta_M/tanh(1)).  Each
 loop can be only as fast as the airframe lets it be:
 
-* **rate** -- the motor lag tau_m and the control rate f: the rate loop L(s) = w/s seen through the rotors'
-  first-order lag and the sampled loop's delay (the zero-order hold's half period plus one period of
-  computation, 1.5/f) keeps a phase margin of :data:`RATE_PHASE_MARGIN_DEG` at its crossover w:
-  pi/2 - atan(w tau_m) - 1.5 w/f >= 45 degrees.  The binding limit is whichever of the two phase terms
-  is larger at that w ("motor lag" or "control rate").
+* **rate** -- the motor lag tau_m and the control rate f: the rate loop L(s) = k/s (k = K0/tanh(1)) seen
+  through the rotors' first-order lag and the sampled loop's delay D (the zero-order hold's half period plus
+  one period of computation, D = 1.5/f), L(s) = k e^(-sD)/(s (tau_m s + 1)), keeps a phase margin of
+  :data:`RATE_PHASE_MARGIN_DEG` at its crossover w: pi/2 - atan(w tau_m) - w D >= that margin; the
+  crossover of gain k is where k = w sqrt(1 + (w tau_m)^2).  The bandwidth is the largest such w, and
+  ``rate_pole`` the k that puts the crossover there.  The binding limit is whichever of the two phase
+  losses is larger at w ("motor lag" or "control rate").
 * **attitude** -- :data:`SEPARATION` times slower than the rate loop (time-scale separation of the cascade;
   its binding limit is then the rate loop's), and the torque authority: a tilt error of
   :data:`ATTITUDE_REFERENCE_ANGLE` rad corrected at bandwidth w asks for an angular acceleration of about
@@ -17,8 +19,9 @@ loop can be only as fast as the airframe lets it be:
   lowest priority, is not a limit): w <= sqrt(alpha/theta).
 * **position** -- :data:`SEPARATION` times slower than the attitude loop, and the thrust margin: a position
   error of :data:`POSITION_REFERENCE_ERROR` m corrected at bandwidth w asks for an acceleration of about
-  w^2 e, which must stay within the smaller of the vertical margins of the rotors' collective thrust
-  above and below hover (n f_max - m g and m g - n f_min over m): w <= sqrt(a/e).
+  w^2 e, which must stay within the smaller of the vertical margins of the collective thrust above and
+  below hover (P4's range, :func:`collective`, with the headroom of :func:`thrust_headroom` kept for
+  torque): w <= sqrt(a/e).
 
 The authority is that of the rotors at hover, through the allocation's pseudo-inverse (exact for every
 geometry that can make every torque direction; the closed form of :mod:`fxtsym.quadrotor.rotors` for the
@@ -34,12 +37,13 @@ import numpy as np
 
 from ..core.errors import InputError
 
-__all__ = ["Bandwidths", "bandwidths", "rotor_geometry", "hover_authority", "rate_limit",
+__all__ = ["Bandwidths", "bandwidths", "rotor_geometry", "hover_authority", "rate_limit", "thrust_headroom",
+           "collective", "HEADROOM_SHARE", "HEADROOM_MAX",
            "RATE_PHASE_MARGIN_DEG", "SEPARATION", "ATTITUDE_REFERENCE_ANGLE", "POSITION_REFERENCE_ERROR",
            "CONTROL_DELAY_PERIODS"]
 
 #: phase margin (degrees) the rate loop keeps against the motor lag and the sampling delay
-RATE_PHASE_MARGIN_DEG = 45.0
+RATE_PHASE_MARGIN_DEG = 30.0
 #: the sampled loop's delay in control periods: half a period of zero-order hold plus one of computation
 CONTROL_DELAY_PERIODS = 1.5
 #: each loop of the cascade is this many times slower than the one inside it
@@ -48,6 +52,10 @@ SEPARATION = 3.0
 ATTITUDE_REFERENCE_ANGLE = 0.5
 #: m: the position error the position loop corrects without asking for more than the thrust margin
 POSITION_REFERENCE_ERROR = 1.0
+#: the share of the smaller of the rotors' rooms at hover (above and below) kept free for torque (P4)
+HEADROOM_SHARE = 0.5
+#: the largest headroom (the paper vehicle's practical scenario keeps 0.2)
+HEADROOM_MAX = 0.2
 
 
 @dataclass(frozen=True)
@@ -61,6 +69,8 @@ class Bandwidths:
     position_limit, attitude_limit, rate_limit : str
         The limit that binds it: ``"thrust margin"``, ``"torque authority"``, ``"motor lag"`` or
         ``"control rate"`` (a loop limited by the one inside it names that loop's limit).
+    rate_pole : float
+        1/s: the rate loop's gain k = K0/tanh(1) whose crossover is ``rate``.
     candidates : tuple
         Every limit considered, as (loop, limit, rad/s), for the design's comments.
     """
@@ -71,6 +81,7 @@ class Bandwidths:
     position_limit: str
     attitude_limit: str
     rate_limit: str
+    rate_pole: float = math.nan
     candidates: tuple = ()
 
     def explain(self, loop: str) -> str:
@@ -134,11 +145,33 @@ def hover_authority(vehicle) -> dict:
     return out
 
 
-def rate_limit(time_constant: float, control_rate_hz: float) -> tuple[float, str]:
+def thrust_headroom(vehicle):
+    """P4's headroom h: HEADROOM_SHARE of the smaller room of a rotor at hover, as a fraction of its range,
+    at most HEADROOM_MAX (the other half of that room is the vertical control's)."""
+    ro = vehicle.rotors
+    n = len(ro.spin)
+    f_h = vehicle.mass * vehicle.gravity / n
+    rng = ro.thrust_max - ro.thrust_min
+    room = min(ro.thrust_max - f_h, f_h - ro.thrust_min) / rng
+    h = min(HEADROOM_MAX, HEADROOM_SHARE * room)
+    return h, (f"P4: {HEADROOM_SHARE:g} x the smaller room at hover ({100 * room:.3g}% of the rotor range), "
+               f"at most {HEADROOM_MAX:g}")
+
+
+def collective(vehicle, h: float):
+    """(T_lo, T_hi), N: the collective range of P4 with headroom h."""
+    ro = vehicle.rotors
+    n = len(ro.spin)
+    r = h * (ro.thrust_max - ro.thrust_min)
+    return n * (ro.thrust_min + r), n * (ro.thrust_max - r)
+
+
+def rate_limit(time_constant: float, control_rate_hz: float) -> tuple[float, float, str]:
     """The largest rate-loop crossover w (rad/s) with pi/2 - atan(w tau_m) - 1.5 w/f >= the phase margin.
 
-    Bisection on the phase, which decreases strictly in w.  Returns (w, binding limit): "motor lag" when
-    atan(w tau_m) is the larger of the two phase losses at w, else "control rate"."""
+    Bisection on the phase loss, which increases strictly in w.  Returns (w, k, binding limit): k =
+    w sqrt(1 + (w tau_m)^2), the loop gain with that crossover; the limit is "motor lag" when atan(w tau_m) is
+    the larger of the two phase losses at w, else "control rate"."""
     tau, f = float(time_constant), float(control_rate_hz)
     budget = math.pi / 2 - math.radians(RATE_PHASE_MARGIN_DEG)
 
@@ -155,7 +188,8 @@ def rate_limit(time_constant: float, control_rate_hz: float) -> tuple[float, str
         if hi - lo <= 1e-12 * hi:
             break
     w = lo
-    return w, ("motor lag" if math.atan(w * tau) > CONTROL_DELAY_PERIODS * w / f else "control rate")
+    k = w * math.sqrt(1.0 + (w * tau) ** 2)
+    return w, k, ("motor lag" if math.atan(w * tau) > CONTROL_DELAY_PERIODS * w / f else "control rate")
 
 
 def bandwidths(vehicle, control_rate_hz: float) -> Bandwidths:
@@ -181,7 +215,7 @@ def bandwidths(vehicle, control_rate_hz: float) -> Bandwidths:
         raise InputError("the vehicle has no [vehicle.rotors]; rule: the bandwidths come from the rotors' thrust range, "
                          "torque authority and lag")
     auth = hover_authority(vehicle)
-    w_rate, rate_lim = rate_limit(ro.time_constant, f)
+    w_rate, k_rate, rate_lim = rate_limit(ro.time_constant, f)
     alpha = min(auth["alpha_x"], auth["alpha_y"])
     w_auth = math.sqrt(alpha / ATTITUDE_REFERENCE_ANGLE)
     cand = [("rate", rate_lim, w_rate), ("attitude", f"rate loop / {SEPARATION:g} ({rate_lim})", w_rate / SEPARATION),
@@ -192,10 +226,11 @@ def bandwidths(vehicle, control_rate_hz: float) -> Bandwidths:
         w_att, att_lim = w_rate / SEPARATION, rate_lim
     n = len(ro.spin)
     W = vehicle.mass * vehicle.gravity
-    a_margin = min(n * ro.thrust_max - W, W - n * ro.thrust_min) / vehicle.mass
-    if not a_margin > 0:
+    if not n * ro.thrust_min < W < n * ro.thrust_max:
         raise InputError(f"the rotors' collective thrust [{n * ro.thrust_min:g}, {n * ro.thrust_max:g}] N does not "
                          f"contain the hover thrust m g = {W:g} N; rule: the vehicle must be able to hover")
+    lo, hi = collective(vehicle, thrust_headroom(vehicle)[0])
+    a_margin = min(hi - W, W - lo) / vehicle.mass
     w_thrust = math.sqrt(a_margin / POSITION_REFERENCE_ERROR)
     cand += [("position", f"attitude loop / {SEPARATION:g} ({att_lim})", w_att / SEPARATION),
              ("position", "thrust margin", w_thrust)]
@@ -203,4 +238,4 @@ def bandwidths(vehicle, control_rate_hz: float) -> Bandwidths:
         w_pos, pos_lim = w_thrust, "thrust margin"
     else:
         w_pos, pos_lim = w_att / SEPARATION, att_lim
-    return Bandwidths(w_pos, w_att, w_rate, pos_lim, att_lim, rate_lim, tuple(cand))
+    return Bandwidths(w_pos, w_att, w_rate, pos_lim, att_lim, rate_lim, k_rate, tuple(cand))

@@ -280,11 +280,7 @@ def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenari
     if not isinstance(name, str) or not name:
         raise r.err("name", f"must be a non-empty string, got {name!r}")
 
-    s = r.section("vehicle", ("mass", "inertia", "gravity"), optional=("rotors",))
-    vehicle = Vehicle(r.number(s, "vehicle", "mass"), _inertia(r, s), r.number(s, "vehicle", "gravity"))
-    if "rotors" in s:
-        vehicle = Vehicle(vehicle.mass, vehicle.inertia, vehicle.gravity, _rotors(r, s))
-    _check_vehicle(r, vehicle)
+    vehicle = _vehicle(r)
 
     s = r.section("position", ("lambda_x1", "lambda_s", "k_s1", "K_s", "beta_m", "beta_M", "lambda_beta", "law"))
     pos = PositionGains(
@@ -387,6 +383,17 @@ def _apply_rules(r: _Reader, rules, vals, variant: str):
                 f"the principal moments {ev.tolist()} break the triangle inequality of a rigid body by {excess:.3g}%; "
                 f"accepted as rounding of measured values (tolerance {100 * R.INERTIA_TRIANGLE_TOLERANCE:g}%)")),
                 stacklevel=4)
+
+
+def _vehicle(r: _Reader) -> Vehicle:
+    """``[vehicle]`` (and ``[vehicle.rotors]``), checked by the vehicle's parameter rules: of a scenario or a
+    vehicle file (:func:`fxtsym.scenarios.vehicles.load_vehicle`)."""
+    s = r.section("vehicle", ("mass", "inertia", "gravity"), optional=("rotors",))
+    vehicle = Vehicle(r.number(s, "vehicle", "mass"), _inertia(r, s), r.number(s, "vehicle", "gravity"))
+    if "rotors" in s:
+        vehicle = Vehicle(vehicle.mass, vehicle.inertia, vehicle.gravity, _rotors(r, s))
+    _check_vehicle(r, vehicle)
+    return vehicle
 
 
 def _check_vehicle(r: _Reader, vehicle: Vehicle):

@@ -171,6 +171,12 @@ class Scenario:
     practical: Practical | None = None
     geometric: Geometric | None = None
 
+    def to_toml(self, comments=None, header: str = "") -> str:
+        """The scenario as TOML text (:func:`fxtsym.scenarios.writer.to_toml`): comments[(section, key)] beside
+        each value; load(to_toml(s)) == s but for ``source``."""
+        from .writer import to_toml
+        return to_toml(self, comments, header)
+
     # -- derived signals (exact, SymPy) ------------------------------------------------
     def d2_accel(self):
         """d2 as the acceleration that enters (32) (m/s^2)."""

@@ -169,6 +169,8 @@ def lemma22(lam, k, delta, a=None, prefix="Lemma 2.2"):
                         f"theta -> {th:.6g}"))
     if a is None:
         a = _q(2 * delta, k * m) if delta > 0 else None
+        if a == 0:          # delta of a signal that is 0 (its bound rounded up to the least double) underflows
+            a = None
     if a is not None:
         a = _pos("a", a)
         if a >= 1:

@@ -26,15 +26,17 @@ def _vehicle(**rot):
 def test_rate_limit_closed_forms():
     budget = math.pi / 2 - math.radians(B.RATE_PHASE_MARGIN_DEG)
     # no lag: the delay alone, w = budget f / 1.5
-    w, lim = B.rate_limit(0.0, 500.0)
-    assert w == pytest.approx(budget * 500.0 / 1.5, rel=1e-9) and lim == "control rate"
+    w, k, lim = B.rate_limit(0.0, 500.0)
+    assert w == pytest.approx(budget * 500.0 / 1.5, rel=1e-9) and lim == "control rate" and k == w
     # a very fast controller: the lag alone, atan(w tau) = budget
-    w, lim = B.rate_limit(0.072, 1e9)
+    w, k, lim = B.rate_limit(0.072, 1e9)
     assert w == pytest.approx(math.tan(budget) / 0.072, rel=1e-6) and lim == "motor lag"
+    # the loop k/(s (tau s + 1)) crosses over at w: |L(jw)| = 1
+    assert abs(k / (1j * w * (1 + 1j * w * 0.072))) == pytest.approx(1.0, rel=1e-9)
     # in between: the phase at w is the budget (solved independently by brentq)
     from scipy.optimize import brentq
     ref = brentq(lambda x: math.atan(x * 0.02) + 1.5 * x / 500 - budget, 1e-6, 1e4, xtol=1e-12)
-    w, _ = B.rate_limit(0.02, 500.0)
+    w, _, _ = B.rate_limit(0.02, 500.0)
     assert w == pytest.approx(ref, rel=1e-9)
 
 
@@ -81,8 +83,12 @@ def test_bandwidths_paper_vehicle_limits():
     v = load(shipped("paper_vehicle_practical")).vehicle
     bw = B.bandwidths(v, 500.0)
     auth = B.hover_authority(v)
-    # thrust margin: collective 0 .. 106.4 N, hover 42.6 N -> the smaller margin is 42.6 N down
-    a = min(4 * 26.6 - 4.34 * 9.81, 4.34 * 9.81) / 4.34
+    # thrust margin: the collective range with P4's headroom h = min(0.2, 0.5 x 10.64/26.6) = 0.2 of each rotor's
+    # range, 21.28 .. 85.12 N, about the hover thrust 42.6 N -> the smaller margin is 21.3 N down
+    W = 4.34 * 9.81
+    h = min(0.2, 0.5 * min(26.6 - W / 4, W / 4) / 26.6)
+    assert B.thrust_headroom(v)[0] == pytest.approx(h, rel=1e-12)
+    a = min(4 * 26.6 * (1 - h) - W, W - 4 * 26.6 * h) / 4.34
     assert bw.position <= math.sqrt(a / B.POSITION_REFERENCE_ERROR) * (1 + 1e-12)
     assert bw.attitude <= math.sqrt(min(auth["alpha_x"], auth["alpha_y"]) / B.ATTITUDE_REFERENCE_ANGLE) * (1 + 1e-12)
     assert bw.position <= bw.attitude / B.SEPARATION * (1 + 1e-12)
