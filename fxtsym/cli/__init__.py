@@ -17,7 +17,7 @@ import importlib
 import sys
 
 #: subcommands, in the order of the pipeline
-SUBCOMMANDS = ("run", "generate", "verify", "simulate", "campaign")
+SUBCOMMANDS = ("design", "run", "generate", "verify", "simulate", "campaign")
 
 
 def _modules():

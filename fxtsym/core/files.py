@@ -30,7 +30,7 @@ from pathlib import Path
 from .errors import InputError
 
 __all__ = ["OutputFolder", "OUTPUT_MARKER", "GENERATE_MANIFEST", "GENERATOR_ID", "TMP_PREFIX", "is_generated",
-           "atomic_write"]
+           "atomic_write", "write_owned_file", "owned_marker"]
 
 #: the marker of a folder written by fxtsym run / verify / simulate
 OUTPUT_MARKER = ".fxtsym-output.json"
@@ -214,3 +214,44 @@ class OutputFolder:
                         p.unlink()
         self._previous = []
         self._update_marker()
+
+
+def owned_marker(command: str) -> str:
+    """The first line of a single file written by ``fxtsym <command>`` (what lets a later run replace it)."""
+    return f"# written by fxtsym {command}"
+
+
+def write_owned_file(path, text: str, command: str, *, force: bool = False) -> Path:
+    """Write one text file ``path`` (``fxtsym design --out FILE``), atomically, by the rules of the folders above.
+
+    ``text`` must begin with :func:`owned_marker`.  Refused (InputError naming the path and the rule): a folder,
+    a symbolic link, a path inside the fxtsym sources, a missing parent folder (nothing but the file is
+    created), and an existing file whose first line is not the marker (a file fxtsym did not write), unless
+    ``force``."""
+    marker = owned_marker(command)
+    if not text.startswith(marker):
+        raise InputError(f"the text for {str(path)!r} does not start with {marker!r} (a writer bug)")
+    p = Path(os.path.abspath(os.fspath(path)))
+    if p.is_symlink():
+        raise InputError(f"--out {str(path)!r} is a symbolic link; rule: a regular file or a new name")
+    if p.is_dir():
+        raise InputError(f"--out {str(path)!r} is a folder; rule: --out names the file to write")
+    if not p.parent.is_dir():
+        raise InputError(f"--out {str(path)!r}: the folder {str(p.parent)!r} does not exist; rule: an existing folder")
+    pkg = _package_dir()
+    if p.parent.resolve().is_relative_to(pkg):
+        raise InputError(f"--out {str(path)!r} is inside the fxtsym sources; rule: write elsewhere")
+    if is_generated(p.parent):
+        raise InputError(f"--out {str(path)!r} is in a folder of `fxtsym generate`; rule: only it writes there")
+    if p.exists():
+        if not p.is_file():
+            raise InputError(f"--out {str(path)!r} is not a regular file; rule: a regular file or a new name")
+        try:
+            with open(p, "rb") as fh:
+                first = fh.read(len(marker.encode()) + 1)
+        except OSError as exc:
+            raise InputError(f"--out {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+        if not first.startswith(marker.encode()) and not force:
+            raise InputError(f"--out {str(path)!r} exists and fxtsym {command} did not write it (its first line is "
+                             f"not {marker!r}); rule: a new file, one fxtsym {command} wrote, or --force")
+    return atomic_write(p, text.encode("utf-8"))

@@ -74,9 +74,9 @@ class Design:
 
 def _refuse(what: str, value: float, unit: str, limit: float, why: str):
     over = value - limit
-    pct = f" ({100 * over / limit:.3g}% over)" if limit > 0 else ""
-    raise DesignError(f"requirement {what} = {value:.4g} {unit} cannot be met: {why} is {limit:.4g} {unit}, "
-                      f"{over:.4g} {unit} short{pct}")
+    pct = f", {100 * over / limit:.3g}%" if limit > 0 else ""
+    raise DesignError(f"requirement {what} = {value:.4g} {unit} cannot be met: {why} is {limit:.4g} {unit}; the "
+                      f"requirement exceeds it by {over:.4g} {unit}{pct}")
 
 
 def _arm(vehicle) -> float:
@@ -190,7 +190,7 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     rules[("practical", "attitude_rate_margin")] = "P7: half of the linear region"
     rules[("practical", "error_linear")] = "P2: the paper vehicle's practical choice (1 m)"
     rules[("practical", "error_margin")] = "P2: the paper vehicle's practical choice (0.5 m)"
-    rules[("practical", "s_cap")] = "P3: 1.5 m/s (paper_vehicle_practical), at least the boundary layer"
+    rules[("practical", "s_cap")] = "P3: the larger of 1.5 m/s (paper_vehicle_practical) and the boundary layer eps_s"
     rules[("practical", "desired_input")] = "P5: u = u0"
     rules[("practical", "thrust")] = "P6: m (u0 . z_b)"
     rules[("differentiator", "L")] = "Levant's L: 0.3, as paper_vehicle_practical (d1 = 0 here, so any L > 0 holds)"
