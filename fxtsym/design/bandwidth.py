@@ -17,7 +17,7 @@ loop can be only as fast as the airframe lets it be:
   :data:`ATTITUDE_REFERENCE_ANGLE` rad corrected at bandwidth w asks for an angular acceleration of about
   w^2 theta, which must stay within the roll/pitch authority at hover alpha = tau_max/J (yaw, the mixer's
   lowest priority, is not a limit): w <= sqrt(alpha/theta).
-* **position** -- :data:`SEPARATION` times slower than the attitude loop, and the thrust margin: a position
+* **position** -- :data:`POSITION_SEPARATION` times slower than the attitude loop, and the thrust margin: a position
   error of :data:`POSITION_REFERENCE_ERROR` m corrected at bandwidth w asks for an acceleration of about
   w^2 e, which must stay within the smaller of the vertical margins of the collective thrust above and
   below hover (P4's range, :func:`collective`, with the headroom of :func:`thrust_headroom` kept for
@@ -39,19 +39,23 @@ from ..core.errors import InputError
 
 __all__ = ["Bandwidths", "bandwidths", "rotor_geometry", "hover_authority", "rate_limit", "thrust_headroom",
            "collective", "HEADROOM_SHARE", "HEADROOM_MAX",
-           "RATE_PHASE_MARGIN_DEG", "SEPARATION", "ATTITUDE_REFERENCE_ANGLE", "POSITION_REFERENCE_ERROR",
+           "RATE_PHASE_MARGIN_DEG", "SEPARATION", "POSITION_SEPARATION", "ATTITUDE_REFERENCE_ANGLE", "POSITION_REFERENCE_ERROR",
            "CONTROL_DELAY_PERIODS"]
 
 #: phase margin (degrees) the rate loop keeps against the motor lag and the sampling delay
-RATE_PHASE_MARGIN_DEG = 30.0
+RATE_PHASE_MARGIN_DEG = 20.0
 #: the sampled loop's delay in control periods: half a period of zero-order hold plus one of computation
 CONTROL_DELAY_PERIODS = 1.5
-#: each loop of the cascade is this many times slower than the one inside it
+#: the attitude loop is this many times slower than the rate loop's crossover
 SEPARATION = 3.0
+#: the position loop is this many times slower than the attitude loop (the paper's gains: beta_M/tanh(1) = 3.9
+#: rad/s against k_eps/2 = 7.5 rad/s)
+POSITION_SEPARATION = 2.0
 #: rad: the tilt error the attitude loop corrects without asking for more than the torque authority
 ATTITUDE_REFERENCE_ANGLE = 0.5
-#: m: the position error the position loop corrects without asking for more than the thrust margin
-POSITION_REFERENCE_ERROR = 1.0
+#: m: the position error the position loop corrects linearly without asking for more than the thrust margin
+#: (larger errors are saturated smoothly by P2 and their acceleration limited by P4)
+POSITION_REFERENCE_ERROR = 0.25
 #: the share of the smaller of the rotors' rooms at hover (above and below) kept free for torque (P4)
 HEADROOM_SHARE = 0.5
 #: the largest headroom (the paper vehicle's practical scenario keeps 0.2)
@@ -232,10 +236,10 @@ def bandwidths(vehicle, control_rate_hz: float) -> Bandwidths:
     lo, hi = collective(vehicle, thrust_headroom(vehicle)[0])
     a_margin = min(hi - W, W - lo) / vehicle.mass
     w_thrust = math.sqrt(a_margin / POSITION_REFERENCE_ERROR)
-    cand += [("position", f"attitude loop / {SEPARATION:g} ({att_lim})", w_att / SEPARATION),
+    cand += [("position", f"attitude loop / {POSITION_SEPARATION:g} ({att_lim})", w_att / POSITION_SEPARATION),
              ("position", "thrust margin", w_thrust)]
-    if w_thrust < w_att / SEPARATION:
+    if w_thrust < w_att / POSITION_SEPARATION:
         w_pos, pos_lim = w_thrust, "thrust margin"
     else:
-        w_pos, pos_lim = w_att / SEPARATION, att_lim
+        w_pos, pos_lim = w_att / POSITION_SEPARATION, att_lim
     return Bandwidths(w_pos, w_att, w_rate, pos_lim, att_lim, rate_lim, k_rate, tuple(cand))

@@ -124,7 +124,7 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     sJ, sm = R.model_error_scale(req.inertia_error), R.model_error_scale(req.mass_error)
     k_rate = bw.rate_pole * sJ
     w_att = bw.attitude * sJ
-    w_vel = min(bw.position * sm, w_att / 3.0)
+    w_pos = min(bw.position * sm, w_att / 2.0)
 
     # -- 2. the disturbances to reject -------------------------------------------------------------------
     # rounded to 4 significant digits: they are written as exact decimals in the scenario's signals
@@ -136,11 +136,12 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     lo, hi = collective(vehicle, h)
     tilt, tilt_rule = R.max_tilt(vehicle, h)
     d2_bound = force + wind_acc
-    # the model error enters (32) as a force: the thrust m_hat u on the mass m is off by up to e g at hover
-    delta_s = d2_bound + req.mass_error * g
+    # (23) rejects the disturbance; the mass error (the thrust m_hat u on the mass m is off by up to e g at hover)
+    # is the integral action's (P10), and counted against the thrust margin here
+    delta_s = d2_bound
     a_vert = min(hi - m * g, m * g - lo) / m
-    if delta_s >= a_vert:
-        _refuse("force + wind drag + mass error", delta_s, "m/s^2", a_vert,
+    if delta_s + req.mass_error * g >= a_vert:
+        _refuse("force + wind drag + mass error x g", delta_s + req.mass_error * g, "m/s^2", a_vert,
                 "the vertical thrust margin of the collective range (P4, headroom kept for torque)")
     a_lat = g * math.tan(math.radians(tilt))
     if d2_bound >= a_lat:
@@ -153,11 +154,12 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     K0, K0_rule = R.rate_gain(k_rate)
     k_eps, keps_rule = R.attitude_gain(w_att)
     gamma, gamma_rule = R.filter_cutoff(w_att, ro.time_constant)
-    bM, bm, lam_b, beta_rule = R.surface_gains(w_vel)
+    bM, bm, lam_b, beta_rule = R.surface_gains(w_pos)
     K_s, Ks_rule = R.reaching_gain(delta_s)
-    eps_s, eps_rule = R.boundary_layer(K_s, w_vel)
+    eps_s, eps_rule = R.boundary_layer(K_s, bM)
+    k_i, i_lim, ki_rule, ilim_rule = R.integral(bM, req.mass_error, d2_bound, g)
     alpha = min(auth["alpha_x"], auth["alpha_y"]) * (1 - req.inertia_error)
-    s_lin, s_mar, s_rule = R.attitude_s_saturation(K0, alpha)
+    s_lin, s_mar, s_rule = R.attitude_s_saturation(max(K0), alpha)
     r_lin, r_mar, r_rule = R.attitude_rate_saturation(k_eps, 0.5)
     odd, odd_rule = R.omega_d_dot_cutoff(gamma)
     # (8) on (53): K0 > 2 delta3/mu(lambda_omega), delta3 the torque over the smallest inertia the model allows
@@ -166,9 +168,10 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     need_K0 = 2 * d3_acc / R.mu(R.LAMBDA_OMEGA)
     rules[("position", "K_s")] = Ks_rule + f"; delta_s = force {force:.3g} + wind drag {wind_acc:.3g} + mass error " \
                                            f"{req.mass_error:g} g"
-    rules[("position", "beta_M")] = beta_rule
-    rules[("position", "beta_m")] = "(16): beta_m = beta_M/2 (beta_M > beta_m > 0)"
-    rules[("position", "lambda_beta")] = "(15): lambda_beta = the surface pole"
+    rules[("position", "beta_M")] = beta_rule + (f"; position bandwidth {bw.position:.4g} rad/s ({bw.position_limit}) / "
+                                                 f"(1 + mass error {req.mass_error:g})")
+    rules[("position", "beta_m")] = "(16): the paper's beta_m/beta_M = 1/3 (beta_M > beta_m > 0)"
+    rules[("position", "lambda_beta")] = "(15): the paper's lambda_beta/beta_M = 2/3"
     rules[("position", "lambda_x1")] = "(7), (17): the paper's 3 (> 1.5/tanh(1) = 1.97; Lemma 2.3 b) up to 8.13)"
     rules[("position", "lambda_s")] = "(22): the paper's 3 (> 1/tanh(1) = 1.31)"
     rules[("position", "k_s1")] = "(23): the paper's 0.1 (> 0)"
@@ -176,12 +179,13 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     rules[("attitude", "K0")] = K0_rule + (f" = {bw.rate_pole:.4g}/(1 + inertia error {req.inertia_error:g}), the gain whose "
                                           f"crossover {bw.rate:.4g} rad/s keeps a {RATE_PHASE_MARGIN_DEG:g} deg phase margin "
                                           f"({bw.rate_limit})")
+    rules[("practical", "integral_gain")] = ki_rule
+    rules[("practical", "integral_limit")] = ilim_rule
     rules[("attitude", "k_eps")] = keps_rule + f" = {bw.attitude:.4g} rad/s ({bw.attitude_limit}) / (1 + {req.inertia_error:g})"
     rules[("attitude", "gamma")] = gamma_rule
     rules[("attitude", "lambda_omega")] = "(7) on (53): the paper's 3 (> 1.97)"
     rules[("attitude", "omega_d_dot_cutoff")] = odd_rule
-    rules[("practical", "position_boundary")] = eps_rule + (f"; the velocity bandwidth {bw.position:.4g} rad/s "
-                                                            f"({bw.position_limit}) / (1 + mass error {req.mass_error:g})")
+    rules[("practical", "position_boundary")] = eps_rule
     rules[("practical", "thrust_headroom")] = h_rule
     rules[("practical", "max_tilt_deg")] = tilt_rule
     rules[("practical", "attitude_s_linear")] = s_rule
@@ -221,7 +225,7 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
         "vehicle": _vehicle_table(vehicle),
         "position": {"lambda_x1": R.LAMBDA_X1, "lambda_s": R.LAMBDA_S, "k_s1": R.K_S1, "K_s": [K_s] * 3,
                      "beta_m": bm, "beta_M": bM, "lambda_beta": lam_b, "law": "derived"},
-        "attitude": {"lambda_omega": R.LAMBDA_OMEGA, "k_eps": k_eps, "gamma": gamma, "K0": [K0] * 3,
+        "attitude": {"lambda_omega": R.LAMBDA_OMEGA, "k_eps": k_eps, "gamma": gamma, "K0": list(K0),
                      "omega_d_dot_cutoff": odd},
         "differentiator": {"kind": "levant_velocity_aided", "L": 0.3, "lambda0": 1.1, "lambda1": 1.5},
         "trajectory": {"p_d": [f"{_num(CIRCLE_RADIUS)}*cos({w}*t)", f"{_num(CIRCLE_RADIUS)}*sin({w}*t)",

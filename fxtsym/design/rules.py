@@ -8,6 +8,11 @@ paper's; the loops' linear poles near the origin are (tau(x)/x -> 1/tanh(1), h(0
 * (40) u_f' = -gamma (u_f - u): the desired attitude's filter, pole gamma;
 * (20) with P1: s' = -(k_s1/tanh(1) + K_s/eps_s) s: the velocity (sliding-variable) loop, pole ~K_s/eps_s;
 * (14) on the surface: e_p' = -beta tau(e_p): the position loop, pole beta_M/tanh(1).
+
+The reference is the paper's own gains (Section IV), which fly the paper's vehicle: a rule keeps a paper gain
+unless the airframe's limit (:mod:`.bandwidth`, lowered by the model error) is lower; the disturbance
+bound raises K_s above the paper's 1.5 when (23) asks for more; the boundary layer keeps the paper's
+velocity-loop pole relative to the surface pole.
 """
 from __future__ import annotations
 
@@ -19,20 +24,28 @@ from ..core.numeric import tau
 from ..verify.conditions import mu
 from .bandwidth import HEADROOM_MAX, HEADROOM_SHARE, collective, thrust_headroom
 
-__all__ = ["TANH1", "K_S_MARGIN", "SURFACE_RATIO", "HEADROOM_SHARE", "HEADROOM_MAX", "TILT_MAX_DEG",
+__all__ = ["TANH1", "K_S_MARGIN", "PAPER", "VELOCITY_RATIO", "GAMMA_LAG_PHASE_DEG", "TILT_MAX_DEG",
            "LAMBDA_OMEGA", "LAMBDA_S", "LAMBDA_X1", "K_S1", "rate_gain", "attitude_gain", "filter_cutoff",
-           "surface_gains", "reaching_gain", "boundary_layer", "thrust_headroom", "collective", "max_tilt",
+           "surface_gains", "reaching_gain", "boundary_layer", "integral", "thrust_headroom", "collective", "max_tilt",
            "attitude_rate_saturation", "attitude_s_saturation", "omega_d_dot_cutoff", "model_error_scale"]
 
 TANH1 = math.tanh(1.0)
 #: K_s is this factor above the bound delta_s/mu_s of (23)
 K_S_MARGIN = 1.5
-#: the surface pole beta_M/tanh(1) is this fraction of the velocity loop's pole K_s/eps_s
-SURFACE_RATIO = 0.5
+#: the paper's gains (Section IV), the reference design: it flies the paper's vehicle (bench/bench_practical.py).
+#: A rule keeps a paper gain unless the airframe's limit is lower.
+PAPER = {"K0": (67.5, 45.0, 45.0), "k_eps": 15.0, "gamma": 15.0, "K_s": 1.5, "beta_M": 3.0, "beta_m": 1.0,
+         "lambda_beta": 2.0, "position_boundary": 0.1}
+#: the paper's velocity-loop pole K_s/eps_s = 1.5/0.1 over its surface pole beta_M/tanh(1) = 3/tanh(1)
+VELOCITY_RATIO = (PAPER["K_s"] / PAPER["position_boundary"]) / (PAPER["beta_M"] / TANH1)
+#: degrees: the rotors' phase lag atan(gamma tau_m) at the cut-off of (40)
+GAMMA_LAG_PHASE_DEG = 20.0
 #: the largest tilt limit, degrees
 TILT_MAX_DEG = 60.0
 #: the paper's exponent gains (they satisfy (7), (17), (22) with a margin; Lemma 2.3 b) up to 8.13)
 LAMBDA_OMEGA, LAMBDA_S, LAMBDA_X1, K_S1 = 3.0, 3.0, 3.0, 0.1
+#: integral action (P10): its rate over the surface pole; its bound over the mass error's acceleration
+INTEGRAL_RATIO, INTEGRAL_LIMIT_MARGIN = 0.5, 1.5
 
 
 def model_error_scale(error: float) -> float:
@@ -41,44 +54,63 @@ def model_error_scale(error: float) -> float:
 
 
 def rate_gain(k_rate: float):
-    """K0 (each axis) of (51)-(53) from the rate loop's gain k (:class:`~.bandwidth.Bandwidths` ``rate_pole``):
-    K0/tanh(1) = k."""
-    return TANH1 * k_rate, f"(53) rate-loop gain K0/tanh(1) = {k_rate:.4g} 1/s"
+    """K0 of (51)-(53), per axis: the paper's unless the rate loop's gain k (K0/tanh(1), the ``rate_pole`` of
+    :class:`~.bandwidth.Bandwidths` lowered by the inertia error) is lower."""
+    cap = TANH1 * k_rate
+    K0 = tuple(min(k, cap) for k in PAPER["K0"])
+    lim = "the paper's K_0 = diag(67.5, 45, 45)" if cap >= max(PAPER["K0"]) else (
+        f"the paper's K_0 = diag(67.5, 45, 45) at most tanh(1) k = {cap:.4g}")
+    return K0, f"(53) {lim}, k = {k_rate:.4g} 1/s the rate loop's gain"
 
 
 def attitude_gain(w_att: float):
-    """k_eps of (50) from the attitude bandwidth: eps' = 1/2 e_omega, so the pole is k_eps/2 = w_att."""
-    return 2.0 * w_att, f"(50) attitude pole k_eps/2 = {w_att:.4g} rad/s, the attitude bandwidth"
+    """k_eps of (50): the paper's 15 unless the attitude bandwidth w_att is lower (eps' = 1/2 e_omega: pole k_eps/2)."""
+    k = min(PAPER["k_eps"], 2.0 * w_att)
+    return k, f"(50) the paper's k_eps = 15 at most 2 x the attitude bandwidth {w_att:.4g} rad/s (pole k_eps/2)"
 
 
 def filter_cutoff(w_att: float, time_constant: float):
-    """gamma of (40): the attitude bandwidth (the desired attitude moves no faster than the attitude loop
-    follows it through the rotors' lag, which limits that bandwidth), at least 3x the position loop's."""
-    g = w_att
-    return g, (f"(40) gamma = the attitude bandwidth {w_att:.4g} rad/s (motor lag {1e3 * time_constant:g} ms "
-               f"enters through it)")
+    """gamma of (40): the paper's 15 rad/s, at most the attitude bandwidth and at most tan(20 deg)/tau_m (the
+    rotors lag the filtered attitude by at most 20 degrees at the cut-off)."""
+    lag = math.tan(math.radians(GAMMA_LAG_PHASE_DEG)) / time_constant if time_constant > 0 else math.inf
+    g = min(PAPER["gamma"], w_att, lag)
+    which = "the paper's 15" if g == PAPER["gamma"] else ("the motor lag" if g == lag else "the attitude bandwidth")
+    return g, (f"(40) {which}: min(15, attitude bandwidth {w_att:.4g}, tan({GAMMA_LAG_PHASE_DEG:g} deg)/tau_m = "
+               f"{lag:.4g} for {1e3 * time_constant:g} ms) rad/s")
 
 
-def surface_gains(w_vel: float):
-    """beta_M, beta_m, lambda_beta of (15): surface pole beta_M/tanh(1) = SURFACE_RATIO x the velocity pole;
-    beta_m = beta_M/2; lambda_beta = the surface pole (beta within 14% of beta_M after two of its time constants)."""
-    pole = SURFACE_RATIO * w_vel
-    bM = TANH1 * pole
-    return (bM, bM / 2.0, pole,
-            f"(14), (15): surface pole beta_M/tanh(1) = {pole:.4g} rad/s = {SURFACE_RATIO:g} x the velocity loop's "
-            f"{w_vel:.4g} rad/s")
+def surface_gains(w_pos: float):
+    """beta_M, beta_m, lambda_beta of (15): the paper's (3, 1, 2), scaled down together when the position
+    bandwidth w_pos is below the paper's surface pole beta_M/tanh(1) = 3.9 rad/s."""
+    pole = min(PAPER["beta_M"] / TANH1, w_pos)
+    r = pole / (PAPER["beta_M"] / TANH1)
+    return (PAPER["beta_M"] * r, PAPER["beta_m"] * r, PAPER["lambda_beta"] * r,
+            f"(14), (15): the paper's beta_M = 3 (surface pole 3.9 rad/s) at most the position bandwidth "
+            f"{w_pos:.4g} rad/s; beta_m, lambda_beta scaled with it")
 
 
 def reaching_gain(delta_s: float):
-    """K_s of (20), (23): K_S_MARGIN x delta_s/mu_s (mu_s = mu(lambda_s))."""
+    """K_s of (20), (23): the paper's 1.5, at least K_S_MARGIN x delta_s/mu_s (mu_s = mu(lambda_s))."""
     m = mu(LAMBDA_S)
-    k = K_S_MARGIN * delta_s / m
-    return k, f"(23) K_s = {K_S_MARGIN:g} delta_s/mu_s = {K_S_MARGIN:g} x {delta_s:.4g}/{m:.4g} m/s^2"
+    k = max(PAPER["K_s"], K_S_MARGIN * delta_s / m)
+    return k, f"(23) K_s = max(the paper's 1.5, {K_S_MARGIN:g} delta_s/mu_s = {K_S_MARGIN:g} x {delta_s:.4g}/{m:.4g})"
 
 
-def boundary_layer(k_s: float, w_vel: float):
-    """P1's eps_s: the layer in which the reaching term K_s sat(s/eps_s) is linear with slope w_vel."""
-    return k_s / w_vel, f"P1: eps_s = K_s/w_vel so the velocity loop's pole inside the layer is {w_vel:.4g} rad/s"
+def boundary_layer(k_s: float, beta_M: float):
+    """P1's eps_s: the velocity loop's pole K_s/eps_s is the paper's ratio VELOCITY_RATIO (3.85) times the surface
+    pole beta_M/tanh(1) (the paper's 0.1 m/s with K_s = 1.5, beta_M = 3)."""
+    w_vel = VELOCITY_RATIO * beta_M / TANH1
+    return k_s / w_vel, (f"P1: eps_s = K_s/{w_vel:.4g}: the velocity loop's pole inside the layer, {VELOCITY_RATIO:.3g} x "
+                         f"the surface pole (the paper's ratio: 1.5/0.1 against 3/tanh(1))")
+
+
+def integral(beta_M: float, mass_error: float, force: float, g: float):
+    """P10: integral_gain = INTEGRAL_RATIO x the surface pole; integral_limit = INTEGRAL_LIMIT_MARGIN x (the mass
+    error's acceleration at hover e g + the force disturbance)."""
+    k = INTEGRAL_RATIO * beta_M / TANH1
+    lim = INTEGRAL_LIMIT_MARGIN * (mass_error * g + force)
+    return k, lim, (f"P10: {INTEGRAL_RATIO:g} x the surface pole", f"P10: {INTEGRAL_LIMIT_MARGIN:g} x (mass error "
+                                                                    f"{mass_error:g} g + force {force:.3g}) m/s^2")
 
 
 def max_tilt(vehicle, h: float):

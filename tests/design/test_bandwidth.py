@@ -91,7 +91,7 @@ def test_bandwidths_paper_vehicle_limits():
     a = min(4 * 26.6 * (1 - h) - W, W - 4 * 26.6 * h) / 4.34
     assert bw.position <= math.sqrt(a / B.POSITION_REFERENCE_ERROR) * (1 + 1e-12)
     assert bw.attitude <= math.sqrt(min(auth["alpha_x"], auth["alpha_y"]) / B.ATTITUDE_REFERENCE_ANGLE) * (1 + 1e-12)
-    assert bw.position <= bw.attitude / B.SEPARATION * (1 + 1e-12)
+    assert bw.position <= bw.attitude / B.POSITION_SEPARATION * (1 + 1e-12)
     assert bw.attitude <= bw.rate / B.SEPARATION * (1 + 1e-12)
     # the paper vehicle's roll authority: 2 x 0.315 m x 10.64 N (the room below hover) = 6.70 N m over Iyy = 0.0845 (pitch, the smaller) -> 79.3 rad/s^2 -> 12.6 rad/s
     h = min(26.6 - 4.34 * 9.81 / 4, 4.34 * 9.81 / 4)
