@@ -26,7 +26,7 @@ def configure(p):
     p.add_argument("--rate", metavar="HZ", default="500", help="control rate, Hz (default 500)")
     p.add_argument("--disturbance", metavar="KEY=VALUE", action="append", default=[],
                    help="force=M/S^2 (per axis; default 5%% of g), torque=N*M (roll/pitch; default the weight at 3%% "
-                        "of the arm), wind=M/S (constant), drag=N/(M/S) (linear drag in wind; rotorpy: default "
+                        "of the arm), wind=M/S (constant), drag=N/(M/S) (linear drag in wind; default the rotors' "
                         "n k_d omega_hover); repeat or separate by commas")
     p.add_argument("--model-error", metavar="KEY=VALUE", action="append", default=[],
                    help="mass=FRACTION, inertia=FRACTION the controller's model may be off by (default 0.3 each)")
@@ -87,7 +87,7 @@ def run(args) -> int:
     from ..core.files import owned_marker, write_owned_file
     from ..design import Requirements, design
     from ..scenarios.vehicles import load_vehicle_file
-    drag_default = 0.0
+    drag_default = None
     if args.vehicle.startswith("rotorpy:"):
         vf, drag_default = rotorpy_vehicle(args.vehicle[len("rotorpy:"):])
     else:
@@ -107,7 +107,7 @@ def run(args) -> int:
     header = "\n".join([owned_marker("design")[2:] + f" for the vehicle {vf.name!r}",
                         f"vehicle source: {vf.source}",
                         f"requirements: control rate {req.control_rate:g} Hz, force {_fmt(req.force)} m/s^2, torque "
-                        f"{_fmt(req.torque)} N m, wind {req.wind:g} m/s, drag {req.drag:g} N/(m/s), model error mass "
+                        f"{_fmt(req.torque)} N m, wind {req.wind:g} m/s, drag {_fmt(req.drag)} N/(m/s), model error mass "
                         f"+-{req.mass_error:g}, inertia +-{req.inertia_error:g}",
                         *[d.bandwidths.explain(loop) for loop in ("rate", "attitude", "position")],
                         f"the paper's gain conditions: {held} of {len(d.conditions)} held",

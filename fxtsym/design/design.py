@@ -79,6 +79,16 @@ def _refuse(what: str, value: float, unit: str, limit: float, why: str):
                       f"requirement exceeds it by {over:.4g} {unit}{pct}")
 
 
+def rotor_drag(vehicle) -> float:
+    """N/(m/s): the rotors' drag at hover in a horizontal wind, n k_d omega_hover (RotorPy's rotor drag model,
+    H_i = -k_d omega_i v_air; 0 without k_d or k_f)."""
+    ro = vehicle.rotors
+    if not (ro.k_d > 0 and ro.k_f):
+        return 0.0
+    n = len(ro.spin)
+    return n * ro.k_d * math.sqrt(vehicle.mass * vehicle.gravity / (n * ro.k_f))
+
+
 def _arm(vehicle) -> float:
     xs, ys, _ = rotor_geometry(vehicle.rotors)
     return float(max(math.hypot(x, y) for x, y in zip(xs, ys)))
@@ -129,7 +139,8 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     # -- 2. the disturbances to reject -------------------------------------------------------------------
     # rounded to 4 significant digits: they are written as exact decimals in the scenario's signals
     force = _round(FORCE_FRACTION * g if req.force is None else req.force)
-    wind_acc = _round(req.drag * req.wind / m)
+    drag = req.drag if req.drag is not None else rotor_drag(vehicle)
+    wind_acc = _round(drag * req.wind / m)
     torque = _round(m * g * COM_OFFSET_FRACTION * _arm(vehicle) if req.torque is None else req.torque)
     auth = hover_authority(vehicle)
     h, h_rule = thrust_headroom(vehicle)
@@ -157,7 +168,7 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     bM, bm, lam_b, beta_rule = R.surface_gains(w_pos)
     K_s, Ks_rule = R.reaching_gain(delta_s)
     eps_s, eps_rule = R.boundary_layer(K_s, bM)
-    k_i, i_lim, ki_rule, ilim_rule = R.integral(bM, req.mass_error, d2_bound, g)
+    k_i, i_lim, (ki_rule, ilim_rule) = R.integral(bM, req.mass_error, d2_bound, g)
     alpha = min(auth["alpha_x"], auth["alpha_y"]) * (1 - req.inertia_error)
     s_lin, s_mar, s_rule = R.attitude_s_saturation(max(K0), alpha)
     r_lin, r_mar, r_rule = R.attitude_rate_saturation(k_eps, 0.5)
@@ -199,7 +210,8 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     rules[("practical", "thrust")] = "P6: m (u0 . z_b)"
     rules[("differentiator", "L")] = "Levant's L: 0.3, as paper_vehicle_practical (d1 = 0 here, so any L > 0 holds)"
     rules[("disturbances", "d2")] = (f"the vehicle's force disturbance: {force:.3g} m/s^2 per axis (requirement) "
-                                     f"+ the wind's drag {wind_acc:.3g} m/s^2 on x")
+                                     f"+ the wind's drag {wind_acc:.3g} m/s^2 on x ({req.wind:g} m/s x {drag:.3g} N/(m/s) "
+                                     f"/ {m:g} kg)")
     rules[("disturbances", "d3")] = f"the vehicle's torque disturbance: {torque:.3g} N m about roll and pitch (requirement)"
     rules[("disturbances", "d1")] = "no velocity disturbance (a real airframe is pushed by forces and torques)"
     rules[("simulation", "control_rate")] = "requirement"
@@ -221,7 +233,8 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
             "position_boundary": eps_s, "error_linear": 1.0, "error_margin": 0.5, "s_cap": max(1.5, eps_s),
             "thrust_headroom": h, "max_tilt_deg": tilt, "attitude_rate_linear": r_lin,
             "attitude_rate_margin": r_mar, "desired_input": "direct", "thrust": "projected",
-            "attitude_s_linear": s_lin, "attitude_s_margin": s_mar},
+            "attitude_s_linear": s_lin, "attitude_s_margin": s_mar,
+            "integral_gain": k_i, "integral_limit": i_lim},
         "vehicle": _vehicle_table(vehicle),
         "position": {"lambda_x1": R.LAMBDA_X1, "lambda_s": R.LAMBDA_S, "k_s1": R.K_S1, "K_s": [K_s] * 3,
                      "beta_m": bm, "beta_M": bM, "lambda_beta": lam_b, "law": "derived"},

@@ -6,8 +6,8 @@ Defaults (each a choice, stated; every one configurable):
   weight; the paper's d2 is at most 1.2 N on 4.34 kg, 0.28 m/s^2 = 2.9% of g);
 * the torque disturbance: the weight at a centre-of-mass offset of :data:`COM_OFFSET_FRACTION` of the rotor
   arm, m g x (the paper's sup|d3_x| = 0.4 N m is its weight at 9.4 mm, 3.0% of its 0.315 m arm);
-* no wind; the rotor drag in wind, a linear ``drag`` (N/(m/s)), 0 unless given (RotorPy's k_d gives it:
-  ``n k_d omega_hover``);
+* no wind; the drag in wind, a linear ``drag`` (N/(m/s)): the rotors' drag at hover ``n k_d omega_hover``
+  from the vehicle's k_d (RotorPy's rotor drag model) unless given;
 * the model error: +-30% of the mass and of the inertia (the issue's example).
 """
 from __future__ import annotations
@@ -43,8 +43,9 @@ class Requirements:
         N m, the bound of the torque disturbance about roll and pitch (None: m g COM_OFFSET_FRACTION arm).
     wind : float
         m/s, a constant wind the vehicle must hold position in.
-    drag : float
-        N/(m/s), the vehicle's linear drag in wind (rotor drag); the wind's force is drag * wind.
+    drag : float or None
+        N/(m/s), the vehicle's linear drag in wind; the wind's force is drag * wind (None: the rotors' drag at
+        hover n k_d omega_hover, from ``vehicle.rotors.k_d``).
     mass_error, inertia_error : float
         The fraction by which the controller's mass and inertia may be off (both signs), in [0, 0.9].
     """
@@ -53,14 +54,14 @@ class Requirements:
     force: float | None = None
     torque: float | None = None
     wind: float = 0.0
-    drag: float = 0.0
+    drag: float | None = None
     mass_error: float = 0.3
     inertia_error: float = 0.3
 
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
-            if v is None and f.name in ("force", "torque"):
+            if v is None and f.name in ("force", "torque", "drag"):
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise InputError(f"requirement {f.name} = {v!r}; rule: a finite number")
