@@ -151,8 +151,8 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     # is the integral action's (P10), and counted against the thrust margin here
     delta_s = d2_bound
     a_vert = min(hi - m * g, m * g - lo) / m
-    if delta_s + req.mass_error * g >= a_vert:
-        _refuse("force + wind drag + mass error x g", delta_s + req.mass_error * g, "m/s^2", a_vert,
+    if force + req.mass_error * g >= a_vert:          # the wind blows horizontally (d2 on x)
+        _refuse("force + mass error x g", force + req.mass_error * g, "m/s^2", a_vert,
                 "the vertical thrust margin of the collective range (P4, headroom kept for torque)")
     a_lat = g * math.tan(math.radians(tilt))
     if d2_bound >= a_lat:

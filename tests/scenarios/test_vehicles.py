@@ -14,7 +14,7 @@ from fxtsym.scenarios.vehicles import load_vehicle, load_vehicle_file, preset_na
 
 def test_presets_load_and_name_their_source():
     names = preset_names()
-    assert {"paper_vehicle", "hummingbird", "crazyflie"} <= set(names)
+    assert {"paper_vehicle", "hummingbird", "crazyflie", "hexacopter", "stretched_x"} <= set(names)
     for n in names:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -35,7 +35,9 @@ def test_rotorpy_presets_equal_rotorpys_quad_params(preset, module):
     qp = importlib.import_module(f"rotorpy.vehicles.{module}").quad_params
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        ref = vehicle_from_dict({"name": preset, "source": "x", "vehicle": vehicle_from_quad_params(qp)["vehicle"]})
+        conv = vehicle_from_quad_params(qp)["vehicle"]
+        conv["rotors"].update(k_d=qp["k_d"], k_z=qp["k_z"])     # the presets keep RotorPy's rotor drag
+        ref = vehicle_from_dict({"name": preset, "source": "x", "vehicle": conv})
         assert load_vehicle(preset) == ref.vehicle
     r = ref.vehicle.rotors
     assert r.thrust_max == pytest.approx(qp["k_eta"] * qp["rotor_speed_max"] ** 2, rel=1e-12)
