@@ -25,7 +25,8 @@ import re
 import numpy as np
 import sympy as sp
 
-from .model import T
+#: the time symbol of scenario expressions (re-exported by :mod:`.model`)
+T = sp.Symbol("t", real=True)
 
 __all__ = ["ExpressionError", "parse", "check_signal", "FUNCS", "MAX_CHARS", "MAX_NODES", "MAX_DEPTH",
            "MAX_EXPONENT", "MAX_POWER_NESTING", "MAX_LITERAL", "MAX_MAGNITUDE", "GRID_POINTS"]

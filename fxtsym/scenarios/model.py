@@ -17,8 +17,7 @@ import sympy as sp
 __all__ = ["T", "Rotors", "Vehicle", "Controller", "Practical", "Geometric", "Noise", "Wind", "PositionGains", "AttitudeGains", "Differentiator", "Trajectory", "Disturbances",
            "Initial", "Simulation", "Scenario", "replace", "field_names"]
 
-#: the time symbol of scenario expressions
-T = sp.Symbol("t", real=True)
+from .expressions import T      # the time symbol of scenario expressions (defined with the expression language)
 
 
 @dataclass(frozen=True)

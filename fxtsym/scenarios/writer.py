@@ -19,7 +19,6 @@ from sympy.printing.str import StrPrinter
 
 from ..core.errors import InputError
 from . import expressions as X
-from .model import Scenario
 
 __all__ = ["to_toml", "scenario_table", "vehicle_table", "expression_text"]
 
@@ -92,7 +91,7 @@ def vehicle_table(v) -> dict:
     return vehicle
 
 
-def scenario_table(scn: Scenario) -> dict:
+def scenario_table(scn) -> dict:
     """The TOML table of a scenario (what :func:`fxtsym.scenarios.loader.from_dict` reads back)."""
     vehicle = vehicle_table(scn.vehicle)
     data = {"name": scn.name, "controller": _section(scn.controller)}
@@ -133,12 +132,12 @@ def _write_table(lines, path, table, comments):
             _write_table(lines, f"{path}.{k}" if path else k, v, comments)
 
 
-def to_toml(scn: Scenario, comments: dict | None = None, header: str = "") -> str:
+def to_toml(scn, comments: dict | None = None, header: str = "") -> str:
     """The scenario as TOML text, with ``comments[(section, key)]`` beside each value.
 
     Parameters
     ----------
-    scn : Scenario
+    scn : fxtsym.scenarios.model.Scenario
     comments : dict, optional
         {(section, key): text}; section as in the file (``"vehicle.rotors"``, ``""`` for the top level);
         the key ``""`` puts the comment under the table's header.

@@ -72,3 +72,17 @@ def test_rotorpy_vehicle_by_name(tmp_path, capsys):
     assert s.vehicle.mass == 0.03 and s.vehicle.rotors.time_constant == 0.072
     rc, _, err = _run(capsys, "--vehicle", "rotorpy:nothing", "--out", str(f))
     assert rc == 2 and "RotorPy has no vehicle 'nothing'" in err
+
+
+def test_shipped_designed_scenarios_equal_a_fresh_design(tmp_path, capsys):
+    """campaigns/designed/*.toml are `fxtsym design --vehicle P --out ...` with no hand edit (byte for byte)."""
+    from conftest import REPO
+    shipped = sorted((REPO / "campaigns" / "designed").glob("*.toml"))
+    assert {p.stem for p in shipped} >= {"paper_vehicle", "hummingbird", "crazyflie", "hexacopter", "stretched_x"}
+    for p in shipped:
+        f = tmp_path / p.name
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rc, _, err = _run(capsys, "--vehicle", p.stem, "--out", str(f))
+        assert rc == 0, err
+        assert f.read_bytes() == p.read_bytes(), f"{p} differs from a fresh design: regenerate it"
