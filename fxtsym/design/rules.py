@@ -45,7 +45,7 @@ TILT_MAX_DEG = 60.0
 #: the paper's exponent gains (they satisfy (7), (17), (22) with a margin; Lemma 2.3 b) up to 8.13)
 LAMBDA_OMEGA, LAMBDA_S, LAMBDA_X1, K_S1 = 3.0, 3.0, 3.0, 0.1
 #: integral action (P10): its rate over the surface pole; its bound over the mass error's acceleration
-INTEGRAL_RATIO, INTEGRAL_LIMIT_MARGIN = 0.5, 1.5
+INTEGRAL_RATIO, INTEGRAL_LIMIT_MARGIN = 0.3, 1.5
 
 
 def model_error_scale(error: float) -> float:
@@ -105,8 +105,10 @@ def boundary_layer(k_s: float, beta_M: float):
 
 
 def integral(beta_M: float, mass_error: float, force: float, g: float):
-    """P10: integral_gain = INTEGRAL_RATIO x the surface pole; integral_limit = INTEGRAL_LIMIT_MARGIN x (the mass
-    error's acceleration at hover e g + the force disturbance)."""
+    """P10 (xi' = k_I^2 clamp(s), u0 - xi): k_I = INTEGRAL_RATIO x the surface pole (1.0 1/s on the paper's vehicle
+    with its beta_M = 3: the value bench/bench_integral.py measures), slow beside the velocity loop's pole (3.85 x
+    the surface pole); integral_limit = INTEGRAL_LIMIT_MARGIN x (the mass error's acceleration at hover e g + the
+    force disturbance)."""
     k = INTEGRAL_RATIO * beta_M / TANH1
     lim = INTEGRAL_LIMIT_MARGIN * (mass_error * g + force)
     return k, lim, (f"P10: {INTEGRAL_RATIO:g} x the surface pole", f"P10: {INTEGRAL_LIMIT_MARGIN:g} x (mass error "
@@ -130,16 +132,16 @@ def attitude_rate_saturation(k_eps: float, angle: float):
 
 
 def attitude_s_saturation(K0: float, alpha: float):
-    """P9: s_omega saturated at S (linear S/2, margin S/2) with K0 tau(S) = the roll/pitch authority alpha
-    (rad/s^2), at most 1 (then K0 tau(1) = K0)."""
-    if K0 * float(tau(1.0, LAMBDA_OMEGA)) <= alpha:
-        S = 1.0
+    """P9: s_omega saturated at S (linear S/2, margin S/2) with K0 tau(S) = alpha, the roll/pitch authority (rad/s^2,
+    with the inertia error): the reaching torque may use the rotors' authority and no more (S at most 10)."""
+    lo, hi = 0.0, 10.0
+    if K0 * float(tau(hi, LAMBDA_OMEGA)) <= alpha:
+        lo = hi
     else:
-        lo, hi = 0.0, 1.0
         for _ in range(100):
             m = 0.5 * (lo + hi)
             lo, hi = (m, hi) if K0 * float(tau(m, LAMBDA_OMEGA)) <= alpha else (lo, m)
-        S = lo
+    S = lo
     return S / 2.0, S / 2.0, (f"P9: the reaching torque K0 tau(s_omega) stays within the roll/pitch authority "
                               f"{alpha:.4g} rad/s^2 (s_omega saturated at {S:.3g} rad/s)")
 
