@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Targets of issue 18 (deliverable 7) for the designed scenarios, no hand edit.
 
-    .venv/bin/python bench/bench_design.py [--presets crazyflie,hummingbird] [--duration 10] [--skip-rotorpy]
-                                            [--campaign N] [--out DIR]
+    .venv/bin/python bench/bench_design.py [--presets crazyflie,hummingbird,...] [--duration 10] [--skip-rotorpy]
+                                            [--campaign] [--workers N] [--out DIR]
 
 For each preset: ``fxtsym.design.design(load_vehicle(preset))`` -> the scenario (its rules beside its values),
 its controller generated (fxtsym.codegen.generate), then
@@ -13,11 +13,11 @@ its controller generated (fxtsym.codegen.generate), then
    500 Hz, no wind.  The same run with RotorPy's SE3Control and its stock gains.  Printed: RMS |e_p| after
    3 s for both, their ratio, the exit of each; target: fxtsym <= SE3Control and no divergence.  Only for
    presets RotorPy ships (crazyflie, hummingbird).
-2. **fxtsym's simulator** (``--campaign N``, N flights per preset; the c backend, rotors with their lag):
-   random draws (seeded) of 0-2 m, 0-2 m/s, 0-60 degrees of initial error, +-30% mass and inertia error of
-   the controller, the designed disturbance; converged = |e_p| < 5 cm over the last 2 s of a 10 s flight
-   (fxtsym.campaign's rule, converged_within = 8 s).  Target: at least 95% converged.  This is the shipped
-   campaign spec ``campaigns/design_targets.toml`` run through ``fxtsym.campaign.run.run_campaign``.
+2. **fxtsym's simulator** (``--campaign``; the c backend, rotors with their lag): the shipped spec
+   ``campaigns/design_<preset>.toml`` through ``fxtsym.campaign.run.run_campaign``: 20 seeded random draws of
+   0-2 m, 0-2 m/s, 0-60 degrees of initial error, -30..+30% mass and inertia error of the controller, the
+   designed disturbance; converged = |e_p| < 5 cm from t = 8 s to the end of a 10 s flight.  Target: at
+   least 95% converged.
 """
 from __future__ import annotations
 
@@ -93,11 +93,34 @@ def bench_rotorpy(preset, gen, duration):
     return ok
 
 
+def bench_campaign(preset: str, out: Path, workers: int) -> bool:
+    """The shipped spec campaigns/design_<preset>.toml through run_campaign: converged share, target >= 95%."""
+    import pyarrow.parquet as pq
+
+    from fxtsym.campaign.run import run_campaign
+    spec = Path(__file__).resolve().parents[1] / "campaigns" / f"design_{preset}.toml"
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        run_campaign(spec, out / f"campaign_{preset}", workers=workers, progress=False)
+    rows = pq.read_table(out / f"campaign_{preset}" / "flights.parquet").to_pandas()
+    n, ok = len(rows), int(rows["converged"].sum())
+    met = ok >= 0.95 * n
+    worst = rows["ep_rms_last2s"].max()
+    print(f"  fxtsym simulator, {spec.name}: {ok}/{n} converged ({100 * ok / n:.0f}%; |e_p| < 5 cm from 8 s), "
+          f"diverged {int(rows['diverged'].sum())}, RMS |e_p| over the last 2 s median "
+          f"{1e3 * rows['ep_rms_last2s'].median():.1f} mm, worst {1e3 * worst:.1f} mm; target >= 95%: "
+          f"{'MET' if met else 'NOT MET'} ({time.perf_counter() - t0:.0f} s)")
+    return met
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--presets", default="crazyflie,hummingbird")
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--skip-rotorpy", action="store_true")
+    ap.add_argument("--campaign", action="store_true", help="also run the shipped campaigns/design_<preset>.toml")
+    ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="fxtsym-bench-design-") as tmp:
@@ -112,6 +135,8 @@ def main(argv=None) -> int:
                   f"paper conditions not held: {len(d.unmet)}")
             if not args.skip_rotorpy and preset in ROTORPY:
                 bench_rotorpy(preset, gen, args.duration)
+            if args.campaign:
+                bench_campaign(preset, work, args.workers)
     return 0
 
 
