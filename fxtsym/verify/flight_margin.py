@@ -1,0 +1,222 @@
+"""Will it fly?  The hover loop's eigenvalues, and its margins in the motor lag and the control rate.
+
+:func:`predict` linearises the sampled-data closed loop about hover (:mod:`.linearise`: plant with
+rotor lag under zero-order hold at the control rate, the generated step and mixer) and returns a
+:class:`FlightPrediction`: the discrete-time eigenvalues, the spectral radius rho (the loop is
+predicted stable when rho < 1), the dominant mode's frequency, and two margins found by bisection:
+
+* ``largest_stable_lag``: the motor time constant at which rho first reaches 1, going up from no lag at
+  the scenario's control rate (``inf`` when it stays below 1 up to :data:`LAG_CEILING`);
+* ``lowest_stable_rate``: the control rate at which rho first reaches 1, going down from
+  :data:`RATE_CEILING` at the scenario's lag (0 when stable down to :data:`RATE_FLOOR`).
+
+The bisection brackets the first crossing on a logarithmic grid (:data:`GRID_POINTS` points), then
+halves the bracket to :data:`REL_TOL` (relative).  Stability need not be monotone in the lag or the
+rate: the margin is the edge of the stable region that contains the limit (no lag, a fast rate); a
+stable island beyond it is not reported.  Warnings name the scenario's lag or rate when it is outside
+its margin (or within :data:`WARN_FRACTION` of it).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .linearise import ASSUMPTIONS, HoverModel, NotLinearisable, hover_model
+
+__all__ = ["FlightPrediction", "predict", "predict_model", "NotLinearisable", "LAG_CEILING", "RATE_CEILING",
+           "RATE_FLOOR", "REL_TOL"]
+
+#: the largest motor lag searched (s)
+LAG_CEILING = 1.0
+#: the smallest lag of the lag grid (s)
+LAG_FLOOR = 1e-4
+#: the fastest control rate searched (Hz), the start of the rate search
+RATE_CEILING = 20000.0
+#: the slowest control rate searched (Hz)
+RATE_FLOOR = 5.0
+#: points of the logarithmic grid that brackets a crossing
+GRID_POINTS = 25
+#: relative width of the bisection's final bracket
+REL_TOL = 1e-3
+#: a warning also when the scenario's value is within this fraction of its margin
+WARN_FRACTION = 0.8
+
+
+@dataclass(frozen=True)
+class FlightPrediction:
+    """The prediction for one scenario (all at hover, see :data:`assumptions`).
+
+    Attributes
+    ----------
+    control_rate, time_constant : float
+        the scenario's control rate (Hz) and motor lag (s) the eigenvalues are for.
+    eigenvalues : tuple of complex
+        the discrete-time eigenvalues of the linearised loop, by decreasing modulus.
+    spectral_radius : float
+        max |eigenvalue|; the loop is predicted to fly (converge to hover) when it is below 1.
+    stable : bool
+        ``spectral_radius < 1``.
+    dominant_frequency_hz : float
+        |angle| / (2 pi dt) of the eigenvalue of largest modulus (the frequency a growing or slowest mode has).
+    largest_stable_lag : float
+        s; ``inf`` when stable up to :data:`LAG_CEILING`; 0 when unstable already without lag.
+    lowest_stable_rate : float
+        Hz; 0 when stable down to :data:`RATE_FLOOR`; ``inf`` when unstable even at :data:`RATE_CEILING`.
+    warnings : tuple of str
+        one line each: unstable, the lag or the rate outside (or close to) its margin.
+    assumptions : tuple of str
+        what the linearisation holds fixed or leaves out.
+    equilibrium_residual : float
+        the largest change of the controller state or rotor thrusts in one step at hover (0 at an equilibrium).
+    """
+    control_rate: float
+    time_constant: float
+    eigenvalues: tuple
+    spectral_radius: float
+    stable: bool
+    dominant_frequency_hz: float
+    largest_stable_lag: float
+    lowest_stable_rate: float
+    warnings: tuple
+    assumptions: tuple = ASSUMPTIONS
+    equilibrium_residual: float = 0.0
+
+    def to_dict(self) -> dict:
+        """JSON-ready: eigenvalues as [re, im] pairs, infinities as None with a note."""
+        def num(x):
+            return None if not math.isfinite(x) else float(x)
+        return {"control_rate_hz": self.control_rate, "time_constant_s": self.time_constant,
+                "eigenvalues": [[float(z.real), float(z.imag)] for z in self.eigenvalues],
+                "spectral_radius": self.spectral_radius, "stable": self.stable,
+                "dominant_frequency_hz": self.dominant_frequency_hz,
+                "largest_stable_lag_s": num(self.largest_stable_lag),
+                "largest_stable_lag_note": ("" if math.isfinite(self.largest_stable_lag) else
+                                            f"stable for every lag up to {LAG_CEILING} s"),
+                "lowest_stable_rate_hz": self.lowest_stable_rate if math.isfinite(self.lowest_stable_rate) else None,
+                "lowest_stable_rate_note": ("" if math.isfinite(self.lowest_stable_rate) else
+                                            f"unstable even at {RATE_CEILING} Hz"),
+                "warnings": list(self.warnings), "assumptions": list(self.assumptions),
+                "equilibrium_residual": self.equilibrium_residual}
+
+
+def _rho(model: HoverModel, rate: float, lag: float) -> float:
+    return model.loop(rate, lag).spectral_radius()
+
+
+def _first_crossing(stable_at, grid):
+    """The first pair (a, b) of consecutive grid values with stable_at(a) and not stable_at(b), or None;
+    (None, grid[0]) when the first grid point is already unstable."""
+    prev = None
+    for g in grid:
+        if not stable_at(g):
+            return (prev, g)
+        prev = g
+    return None
+
+
+def _bisect(stable_at, a, b):
+    """Bisect (geometric mean) between a stable a and an unstable b to REL_TOL; returns the stable end."""
+    while abs(b - a) > REL_TOL * min(abs(a), abs(b)):
+        m = math.sqrt(a * b)
+        if stable_at(m):
+            a = m
+        else:
+            b = m
+    return a
+
+
+def largest_stable_lag(model: HoverModel, rate: float) -> float:
+    """The lag (s) at which the loop at ``rate`` (Hz) first becomes unstable going up from no lag."""
+    def ok(lag):
+        return _rho(model, rate, lag) < 1.0
+    if not ok(0.0):
+        return 0.0
+    grid = np.geomspace(LAG_FLOOR, LAG_CEILING, GRID_POINTS)
+    hit = _first_crossing(ok, grid)
+    if hit is None:
+        return math.inf
+    a, b = hit
+    if a is None:                              # unstable at the smallest grid lag, stable at 0
+        a = LAG_FLOOR * 1e-3
+        if not ok(a):
+            return 0.0
+    return _bisect(ok, a, b)
+
+
+def lowest_stable_rate(model: HoverModel, lag: float) -> float:
+    """The control rate (Hz) at which the loop with motor lag ``lag`` (s) first becomes unstable going
+    down from :data:`RATE_CEILING`."""
+    def ok(rate):
+        return _rho(model, rate, lag) < 1.0
+    grid = np.geomspace(RATE_CEILING, RATE_FLOOR, GRID_POINTS)
+    if not ok(grid[0]):
+        return math.inf
+    hit = _first_crossing(ok, grid)
+    if hit is None:
+        return 0.0
+    a, b = hit
+    return _bisect(ok, a, b)
+
+
+def predict_model(model: HoverModel, control_rate: float | None = None,
+                  time_constant: float | None = None) -> FlightPrediction:
+    """The :class:`FlightPrediction` of a built :class:`~.linearise.HoverModel` at a rate and lag (the
+    scenario's when omitted); for many predictions of one airframe (the model is built once)."""
+    scn = model.scenario
+    rate = float(scn.simulation.control_rate if control_rate is None else control_rate)
+    lag = float(model.rotors.time_constant if time_constant is None else time_constant)
+    loop = model.loop(rate, lag)
+    ev = loop.eigenvalues()
+    rho = float(np.abs(ev).max())
+    dom = ev[0]
+    f_dom = abs(float(np.angle(dom))) / (2 * math.pi * loop.dt)
+    stable = rho < 1.0
+    lag_max = largest_stable_lag(model, rate)
+    rate_min = lowest_stable_rate(model, lag)
+    *_, resid = model.controller(loop.dt)
+    warn = []
+    if not stable:
+        warn.append(f"predicted unstable at hover: spectral radius {rho:.4f} >= 1 (mode at {f_dom:.3g} Hz) with motor "
+                    f"lag {lag * 1e3:.4g} ms at {rate:.6g} Hz")
+    if lag > lag_max:
+        warn.append(f"motor lag {lag * 1e3:.4g} ms is above the largest stable lag {lag_max * 1e3:.4g} ms at "
+                    f"{rate:.6g} Hz")
+    elif math.isfinite(lag_max) and lag > WARN_FRACTION * lag_max:
+        warn.append(f"motor lag {lag * 1e3:.4g} ms is within {100 * (1 - WARN_FRACTION):.0f}% of the largest stable "
+                    f"lag {lag_max * 1e3:.4g} ms")
+    if rate < rate_min:
+        warn.append(f"control rate {rate:.6g} Hz is below the lowest stable rate {rate_min:.4g} Hz at motor lag "
+                    f"{lag * 1e3:.4g} ms" if math.isfinite(rate_min) else
+                    f"unstable at every control rate up to {RATE_CEILING:g} Hz with motor lag {lag * 1e3:.4g} ms")
+    elif rate_min > 0 and rate < rate_min / WARN_FRACTION:
+        warn.append(f"control rate {rate:.6g} Hz is within {100 * (1 - WARN_FRACTION):.0f}% of the lowest stable rate "
+                    f"{rate_min:.4g} Hz")
+    return FlightPrediction(control_rate=rate, time_constant=lag, eigenvalues=tuple(complex(z) for z in ev),
+                            spectral_radius=rho, stable=stable, dominant_frequency_hz=f_dom,
+                            largest_stable_lag=lag_max, lowest_stable_rate=rate_min, warnings=tuple(warn),
+                            equilibrium_residual=resid)
+
+
+def predict(scenario, control_rate: float | None = None, time_constant: float | None = None) -> FlightPrediction:
+    """Whether the scenario's controller will hold hover, from the linearised sampled-data loop.
+
+    Parameters
+    ----------
+    scenario : fxtsym.scenarios.Scenario
+        a practical-variant scenario with rotors and the velocity-aided differentiator.
+    control_rate, time_constant : float, optional
+        Hz and s; the scenario's ``simulation.control_rate`` and ``vehicle.rotors.time_constant`` by default.
+
+    Returns
+    -------
+    FlightPrediction
+
+    Raises
+    ------
+    NotLinearisable
+        for a scenario without a linearisation at hover (the paper's variant, the plain differentiator),
+        with the reason.
+    """
+    return predict_model(hover_model(scenario), control_rate, time_constant)
