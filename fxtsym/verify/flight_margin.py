@@ -23,10 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.errors import FxtWarning
 from .linearise import ASSUMPTIONS, HoverModel, NotLinearisable, hover_model
 
-__all__ = ["FlightPrediction", "predict", "predict_model", "NotLinearisable", "LAG_CEILING", "RATE_CEILING",
-           "RATE_FLOOR", "REL_TOL"]
+__all__ = ["FlightPrediction", "FlightWarning", "predict", "predict_model", "NotLinearisable", "report_section",
+           "markdown", "LAG_CEILING", "RATE_CEILING", "RATE_FLOOR", "REL_TOL"]
 
 #: the largest motor lag searched (s)
 LAG_CEILING = 1.0
@@ -42,6 +43,10 @@ GRID_POINTS = 25
 REL_TOL = 1e-3
 #: a warning also when the scenario's value is within this fraction of its margin
 WARN_FRACTION = 0.8
+
+
+class FlightWarning(FxtWarning):
+    """The hover loop is predicted unstable, or the scenario's lag or rate is outside (or near) its margin."""
 
 
 @dataclass(frozen=True)
@@ -93,10 +98,10 @@ class FlightPrediction:
                 "dominant_frequency_hz": self.dominant_frequency_hz,
                 "largest_stable_lag_s": num(self.largest_stable_lag),
                 "largest_stable_lag_note": ("" if math.isfinite(self.largest_stable_lag) else
-                                            f"stable for every lag up to {LAG_CEILING} s"),
+                                            f"stable for every lag up to {LAG_CEILING:g} s"),
                 "lowest_stable_rate_hz": self.lowest_stable_rate if math.isfinite(self.lowest_stable_rate) else None,
                 "lowest_stable_rate_note": ("" if math.isfinite(self.lowest_stable_rate) else
-                                            f"unstable even at {RATE_CEILING} Hz"),
+                                            f"unstable even at {RATE_CEILING:g} Hz"),
                 "warnings": list(self.warnings), "assumptions": list(self.assumptions),
                 "equilibrium_residual": self.equilibrium_residual}
 
@@ -220,3 +225,44 @@ def predict(scenario, control_rate: float | None = None, time_constant: float | 
         with the reason.
     """
     return predict_model(hover_model(scenario), control_rate, time_constant)
+
+
+def report_section(scenario) -> dict:
+    """The ``flight_prediction`` part of ``fxtsym verify``'s report.json: :meth:`FlightPrediction.to_dict`
+    with ``"applicable": true``, or ``{"applicable": false, "reason": ...}`` when the loop is not linearised
+    (:class:`NotLinearisable`)."""
+    try:
+        p = predict(scenario)
+    except NotLinearisable as exc:
+        return {"applicable": False, "reason": str(exc), "warnings": [], "assumptions": list(ASSUMPTIONS)}
+    return {"applicable": True, **p.to_dict()}
+
+
+def _ms(x):
+    return "none up to %g ms" % (LAG_CEILING * 1e3) if x is None else f"{x * 1e3:.4g} ms"
+
+
+def markdown(section: dict) -> list:
+    """The lines of report.md's section on the flight prediction (from :func:`report_section`)."""
+    L = ["## Will it fly? The hover loop, linearised", ""]
+    if not section["applicable"]:
+        return L + [f"Not predicted: {section['reason']}.", ""]
+    ev = section["eigenvalues"]
+    rate_min = section["lowest_stable_rate_hz"]
+    L += ["| quantity | value |", "|---|---|",
+          f"| control rate, motor lag | {section['control_rate_hz']:g} Hz, {section['time_constant_s'] * 1e3:g} ms |",
+          f"| spectral radius (stable if < 1) | {section['spectral_radius']:.6f}: "
+          + ("**predicted stable**" if section["stable"] else "**predicted UNSTABLE**") + " |",
+          f"| dominant mode | {section['dominant_frequency_hz']:.4g} Hz |",
+          f"| largest stable motor lag at this rate | "
+          + (_ms(section["largest_stable_lag_s"]) if section["largest_stable_lag_s"] is not None
+             else section["largest_stable_lag_note"]) + " |",
+          f"| lowest stable control rate at this lag | "
+          + (f"{rate_min:.4g} Hz" if rate_min is not None else section["lowest_stable_rate_note"]) + " |",
+          f"| equilibrium residual of the step at hover | {section['equilibrium_residual']:.3g} |",
+          f"| warnings | {'; '.join(section['warnings']) or 'none'} |", "",
+          f"Eigenvalues ({len(ev)}, largest modulus first): "
+          + ", ".join(f"{re:.5f}{im:+.5f}j" for re, im in ev[:8]) + (", ..." if len(ev) > 8 else "")
+          + " (all in report.json).", "",
+          "Assumptions:", ""] + [f"* {a}" for a in section["assumptions"]] + [""]
+    return L

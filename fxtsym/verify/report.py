@@ -2,7 +2,10 @@
 
 Writes ``OUT/report.md`` (summary table at the top), ``OUT/report.json`` and
 ``OUT/phi_certificate.json`` (the full phi certificate, re-checkable with
-:func:`fxtsym.verify.checker.check_certificate`).  Three parts:
+:func:`fxtsym.verify.checker.check_certificate`).  Three parts, and the flight prediction
+(:mod:`fxtsym.verify.flight_margin`: the hover loop linearised, its eigenvalues and its margins in the
+motor lag and the control rate; a :class:`~fxtsym.verify.flight_margin.FlightWarning` when it is
+predicted unstable or outside a margin -- a warning, not a failure: the exit status is unchanged):
 
 1. the paper audit (:mod:`fxtsym.verify.audit`): every equation (1)-(53) and every constant/claim,
    each holds / corrected / fails / unverifiable with what was computed;
@@ -249,6 +252,10 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
             positive = bool(certs.get(scn.position.lambda_x1).positive and certs.get(scn.attitude.lambda_omega).positive)
             practical = practical_guarantees(scn, bounds, positive)
         done.update(gains=gains_entries, settling_times=settling, disturbance_bounds=bounds)
+        stage = "the flight prediction"
+        from .flight_margin import report_section
+        flight = report_section(scn)
+        done["flight_prediction"] = flight
         stage = "the paper audit"
         ctx = AuditContext(lam=lam, phi_cert=cert, design=design, examples=_examples(scn, bounds))
         ctx.shared["positivity_range"] = brackets
@@ -283,10 +290,16 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
         "scenario": {"name": scn.name, "file": scn.source, "horizon_s": bounds["horizon"]},
         "audit_counts": counts(equations),
         **({"practical": practical} if practical is not None else {}),
+        "flight_prediction": flight,
         "exit_status": 0 if not failures else 1,
         "failures": failures,
     }
     res = VerifyResult(report=report, failures=failures)
+    if flight["warnings"]:
+        import warnings
+        from .flight_margin import FlightWarning
+        for w in flight["warnings"]:
+            warnings.warn(FlightWarning(w), stacklevel=2)
     res.seconds = time.perf_counter() - t0
     report["seconds"] = res.seconds
     report["audit_timings_s"] = ctx.timings
@@ -301,10 +314,10 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
 
 def _write_partial(folder, scn, lam, stage, done, seconds):
     """What an interrupted verify finished: report.json (partial), phi_certificate.json, a short report.md."""
-    finished = [k for k in ("phi_certificate", "phi", "gains") if k in done]
+    finished = [k for k in ("phi_certificate", "phi", "gains", "flight_prediction") if k in done]
     report = {"partial": True, "interrupted_during": stage, "finished": finished, "lambda": lam,
               "scenario": {"name": scn.name, "file": scn.source}, "seconds": seconds}
-    for k in ("phi", "gains", "settling_times", "disturbance_bounds"):
+    for k in ("phi", "gains", "settling_times", "disturbance_bounds", "flight_prediction"):
         if k in done:
             report[k] = done[k]
     if "phi_certificate" in done:
@@ -372,6 +385,7 @@ def _markdown(r, rep) -> str:
          f"{phi['window'][1]:.10g}); lambda = {phi['lambda']:g} {'inside' if phi['admissible'] else '**outside**'} |",
          f"| scenario checks relied on | {held}/{len(g)} held |",
          f"| disturbance bounds | {_cell(r['disturbance_bounds']['method'])} |",
+         f"| flight prediction at hover | {_flight_cell(r['flight_prediction'])} |",
          f"| exit status | {r['exit_status']}" + (": " + _cell("; ".join(rel_fail)) if rel_fail else "") + " |", "",
          "## Paper audit, one line per entry", "",
          "| id | status | summary |", "|---|---|---|"]
@@ -412,9 +426,19 @@ def _markdown(r, rep) -> str:
           "the time to |x1| <= 0.01 instead.", ""]
     if r.get("practical"):
         L += _practical_markdown(r["practical"])
+    from .flight_margin import markdown as flight_markdown
+    L += flight_markdown(r["flight_prediction"])
     L += [
           "## Paper audit, full details", "", markdown_table(eq), ""]
     return "\n".join(L)
+
+
+def _flight_cell(fp) -> str:
+    if not fp["applicable"]:
+        return "not predicted: " + _cell(_short(fp["reason"]))
+    head = "stable" if fp["stable"] else "**UNSTABLE**"
+    return (f"{head} (spectral radius {fp['spectral_radius']:.5f})"
+            + (": " + _cell("; ".join(fp["warnings"])) if fp["warnings"] else ""))
 
 
 def summary_line(res: VerifyResult) -> str:
