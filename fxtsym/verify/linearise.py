@@ -49,7 +49,7 @@ import casadi as ca
 import numpy as np
 from scipy.signal import cont2discrete
 
-from ..core.errors import FxtError
+from ..core.errors import FxtError, InputError
 from ..quadrotor import controller as ctl
 from ..quadrotor.plant import plant_rhs
 from ..quadrotor.rotors import allocation, rotor_positions
@@ -310,9 +310,9 @@ class HoverModel:
         rate = self.scenario.simulation.control_rate if control_rate is None else control_rate
         lag = self.rotors.time_constant if time_constant is None else time_constant
         if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
-            raise ValueError(f"control_rate={rate!r}: rule: a finite number > 0 (Hz)")
+            raise InputError(f"control_rate={rate!r}: rule: a finite number > 0 (Hz)")
         if not (isinstance(lag, (int, float)) and math.isfinite(lag) and lag >= 0):
-            raise ValueError(f"time_constant={lag!r}: rule: a finite number >= 0 (s)")
+            raise InputError(f"time_constant={lag!r}: rule: a finite number >= 0 (s)")
         dt = 1.0 / float(rate)
         A, B, C, pnames = self.continuous_plant(float(lag))
         Ad, Bd = zoh(A, B, dt)
