@@ -8,15 +8,20 @@ For each airframe below and every (motor lag, control rate) of the grid (lags 5-
 1. predicts: :func:`fxtsym.verify.flight_margin.predict_model` (the hover loop linearised, ZOH, rotor lag;
    stable when its spectral radius is below 1);
 2. flies the same scenario in fxtsym's own simulator (the generated C, the ``c`` backend; rotors with
-   the first-order lag, the mixer): hover at the origin, no disturbance, no noise, from an initial
-   offset of 5 cm along x, y and z and a 0.05 rad tilt about x, for :data:`DURATION` s;
-3. classifies the flight: **converged** when it does not diverge and max |e_p| over its last
-   :data:`WINDOW` s is below :data:`CONVERGED_M` (1 cm, a fifth of the initial 5 cm per axis);
-   otherwise **not converged** (diverged, left the simulator's limits, or a sag or oscillation of at
-   least 1 cm at the end);
+   the first-order lag, the mixer): hover at the origin, no disturbance, no noise, for :data:`DURATION` s,
+   from two initial perturbations: **small** (1 mm along x, y and z, a 1 mrad tilt about x: what the
+   linearisation is about) and **large** (5 cm, 50 mrad: beyond the linear region of the saturations P1,
+   P7, P9, to show where the linear prediction stops);
+3. classifies the flight: **converged** when it does not diverge, max |e_p| over the last :data:`WINDOW` s
+   is at most the initial |e_p|, and it is below half of max |e_p| over [:data:`MID`, :data:`MID` +
+   :data:`WINDOW`] s (still decaying) or below the floor max(1e-6 m, 2 L dt^2) that the differentiator's
+   discrete-time chattering leaves (Levant: accuracy O(L dt^2); measured 1.5e-8 m at 500 Hz, 3e-5 m at
+   50 Hz); otherwise **not converged** (diverged, growing, wandering, or a limit cycle: the same
+   amplitude in both windows);
 
-and prints one line per airframe and lag, the disagreements, and the agreement percentage
-(prediction stable == flight converged).  Target: >= 95%.
+and prints a table per airframe and perturbation, the disagreements, and the agreement percentage
+(prediction stable == flight converged) for each perturbation.  Target: >= 95% (on the small one,
+the prediction's claim; the large one is reported beside it).
 
 Airframes (the practical variant, ``paper_vehicle_practical.toml``'s gains):
 
@@ -52,10 +57,11 @@ QUICK_LAGS_MS = (10.0, 72.0, 150.0)
 QUICK_RATES_HZ = (50.0, 500.0, 2000.0)
 DURATION = 12.0          # s
 WINDOW = 2.0             # s, the end of the flight that is judged
-CONVERGED_M = 0.01       # m
+MID = 4.0                # s, start of the window the end is compared with
+FLOOR_M = 1e-6           # m, the smallest floor (see the docstring)
 TARGET = 0.95
-P0 = (0.05, 0.05, 0.05)  # m, the initial offset from the hover point
-TILT0 = 0.05             # rad about x
+#: initial perturbations: (offset along x, y, z in m, tilt about x in rad)
+PERTURBATIONS = {"small": (0.001, 0.001), "large": (0.05, 0.05)}
 H = 1e-4                 # s, RK4 step (divides every period of the grid)
 
 
@@ -79,29 +85,33 @@ def _airframes(tmp: Path) -> list:
     return out
 
 
-def _hover(scn, lag):
+def _hover(scn, lag, perturbation):
     """The flight scenario: hover at the origin from the offset, no disturbance, the given motor lag."""
     import sympy as sp
     Z = (sp.Integer(0),) * 3
     rot = scn.vehicle.rotors
     import dataclasses
     rotors = dataclasses.replace(rot, time_constant=lag)
-    th = TILT0
+    off, th = PERTURBATIONS[perturbation]
     return S.replace(scn, vehicle={"rotors": rotors},
                      trajectory={"p_d": Z, "psi_d": sp.Integer(0)}, disturbances={"d1": Z, "d2": Z, "d3": Z},
-                     initial={"p": P0, "v": (0.0, 0.0, 0.0), "omega": (0.0, 0.0, 0.0),
+                     initial={"p": (off, off, off), "v": (0.0, 0.0, 0.0), "omega": (0.0, 0.0, 0.0),
                               "q": (math.cos(th / 2), math.sin(th / 2), 0.0, 0.0)})
 
 
 def fly(scn, art, rate) -> dict:
-    """One flight; returns converged (bool), the final window's max |e_p| (m) and the simulator's message."""
+    """One flight; returns converged (bool), max |e_p| (m) over the last and the middle window, and why."""
     r = simulate(scn, art, backend="c", duration=DURATION, control_rate=rate, h=H)
     if r.diverged or r.t.size == 0:
-        return {"converged": False, "ep_end": math.inf, "why": r.message.split(":")[0] or "diverged"}
+        return {"converged": False, "ep_end": math.inf, "ep_mid": math.nan, "why": r.message.split(":")[0] or "diverged"}
     ep = np.linalg.norm(r.cmd("e_p"), axis=1)
-    late = ep[r.t >= r.t[-1] - WINDOW]
-    e = float(late.max())
-    return {"converged": e < CONVERGED_M, "ep_end": e, "why": f"max |e_p| over the last {WINDOW:g} s = {e:.3g} m"}
+    e = float(ep[r.t >= r.t[-1] - WINDOW].max())
+    mid = float(ep[(r.t >= MID) & (r.t < MID + WINDOW)].max())
+    dt = 1.0 / rate
+    floor = max(FLOOR_M, 2 * scn.differentiator.L * dt * dt)
+    ok = e <= ep[0] and (e < floor or e < 0.5 * mid)
+    return {"converged": ok, "ep_end": e, "ep_mid": mid,
+            "why": f"max |e_p| {mid:.3g} m over [{MID:g}, {MID + WINDOW:g}] s, {e:.3g} m over the last {WINDOW:g} s"}
 
 
 def main(argv=None) -> int:
@@ -122,39 +132,44 @@ def main(argv=None) -> int:
             generate(gen, path, force=True)
             art = load_artifacts(gen)
             model = hover_model(scn)
-            print(f"\n{label} ({scn.vehicle.mass:g} kg, gamma {scn.attitude.gamma:g} rad/s): "
-                  f"predicted stable? / flight converged?  (S/s stable, U/u unstable; capital = agree)")
-            print("  lag ms  " + "".join(f"{r:>9g}" for r in rates))
-            for lag_ms in lags:
-                cells = []
-                for rate in rates:
-                    lag = lag_ms / 1e3
-                    rho = model.loop(rate, lag).spectral_radius()
-                    pred = rho < 1.0
-                    fl = fly(_hover(scn, lag), art, rate)
-                    agree = pred == fl["converged"]
-                    rows.append({"airframe": label, "lag_ms": lag_ms, "rate_hz": rate, "rho": rho, "predicted": pred,
-                                 **fl, "agree": agree})
-                    mark = ("S" if pred else "U") if agree else ("s" if pred else "u")
-                    cells.append(f"{mark}:{'ok' if fl['converged'] else 'no'}".rjust(9))
-                print(f"  {lag_ms:6g}  " + "".join(cells))
+            preds = {(lag_ms, rate): model.loop(rate, lag_ms / 1e3).spectral_radius() for lag_ms in lags for rate in rates}
+            for pert in PERTURBATIONS:
+                print(f"\n{label} ({scn.vehicle.mass:g} kg, gamma {scn.attitude.gamma:g} rad/s), {pert} perturbation: "
+                      f"predicted / flight  (S stable, U unstable; lower case = disagree; ok converged, no not)")
+                print("  lag ms  " + "".join(f"{r:>9g}" for r in rates))
+                for lag_ms in lags:
+                    cells = []
+                    for rate in rates:
+                        rho = preds[(lag_ms, rate)]
+                        pred = rho < 1.0
+                        fl = fly(_hover(scn, lag_ms / 1e3, pert), art, rate)
+                        agree = pred == fl["converged"]
+                        rows.append({"airframe": label, "perturbation": pert, "lag_ms": lag_ms, "rate_hz": rate,
+                                     "rho": rho, "predicted": pred, **fl, "agree": agree})
+                        mark = ("S" if pred else "U") if agree else ("s" if pred else "u")
+                        cells.append(f"{mark}:{'ok' if fl['converged'] else 'no'}".rjust(9))
+                    print(f"  {lag_ms:6g}  " + "".join(cells), flush=True)
             p = predict_model(model)
             print(f"  margins at the scenario's own {p.control_rate:g} Hz / {p.time_constant * 1e3:g} ms: largest stable "
                   f"lag {p.largest_stable_lag * 1e3:.4g} ms, lowest stable rate {p.lowest_stable_rate:.4g} Hz; "
                   f"warnings: {list(p.warnings) or 'none'}")
-    n = len(rows)
-    k = sum(r["agree"] for r in rows)
-    print("\ndisagreements:" if k < n else "\ndisagreements: none")
+    print("\ndisagreements:" if not all(r["agree"] for r in rows) else "\ndisagreements: none")
     for r in rows:
         if not r["agree"]:
-            print(f"  {r['airframe']}, {r['lag_ms']:g} ms, {r['rate_hz']:g} Hz: predicted "
+            print(f"  {r['airframe']}, {r['perturbation']}, {r['lag_ms']:g} ms, {r['rate_hz']:g} Hz: predicted "
                   f"{'stable' if r['predicted'] else 'unstable'} (rho = {r['rho']:.5f}), flight "
                   f"{'converged' if r['converged'] else 'did not converge'} ({r['why']})")
-    conv = sum(r["converged"] for r in rows)
-    print(f"\n{n} flights ({conv} converged, {n - conv} not), criterion: max |e_p| < {CONVERGED_M * 100:g} cm over the "
-          f"last {WINDOW:g} s of {DURATION:g} s")
-    print(f"agreement: {k}/{n} = {100 * k / n:.1f}%  (target >= {100 * TARGET:.0f}%: "
-          f"{'met' if k / n >= TARGET else 'NOT met'})  [{time.perf_counter() - t_start:.0f} s]")
+    print(f"\ncriterion: converged = no divergence, max |e_p| over the last {WINDOW:g} s of {DURATION:g} s at most the "
+          f"initial |e_p| and below half its max over [{MID:g}, {MID + WINDOW:g}] s or below max({FLOOR_M:g} m, 2 L dt^2)")
+    for pert, (off, th) in PERTURBATIONS.items():
+        sel = [r for r in rows if r["perturbation"] == pert]
+        n, k = len(sel), sum(r["agree"] for r in sel)
+        conv = sum(r["converged"] for r in sel)
+        stable = sum(r["predicted"] for r in sel)
+        verdict = ("met" if k / n >= TARGET else "NOT met") if pert == "small" else "reported, no target"
+        print(f"{pert} perturbation ({off * 100:g} cm, {th * 1e3:g} mrad): {n} flights, {stable} predicted stable, {conv} "
+              f"converged; agreement {k}/{n} = {100 * k / n:.1f}%  (target >= {100 * TARGET:.0f}%: {verdict})")
+    print(f"[{time.perf_counter() - t_start:.0f} s]")
     return 0
 
 

@@ -197,8 +197,9 @@ class HoverModel:
         t_idx = int(Xf["t"])
         x_eq[t_idx] = steady_time(scn.position.lambda_beta)
         x_eq[int(Xf["initialized"])] = 1.0
-        consts = ctl.step_constants(ctl.unpack("params", ca.SX(P), lay), dt)
-        key = ca.vertcat(*[dt if k == "dt" else ca.SX(P[self._param_index(k)]) for k in ctl.CONSTANT_KEYS])
+        ps = ca.SX.sym("params", P.size)
+        consts = ctl.step_constants(ctl.unpack("params", ps, lay), dt)
+        key = ca.vertcat(*[dt if k == "dt" else ps[self._param_index(k)] for k in ctl.CONSTANT_KEYS])
         for j, i in enumerate(np.atleast_1d(Xf["cache_key"])):
             x_eq[int(i)] = key[j]
         for j, i in enumerate(np.atleast_1d(Xf["cache"])):
@@ -211,8 +212,8 @@ class HoverModel:
         for j, i in enumerate(cidx):
             x_full[i] = x_eq[i] + xs[j]
         xs_c = xs[:len(cidx)]
-        xn, cmd = step(P, x_full, sp, ys, dt)
-        rotor = mix(P, cmd)
+        xn, cmd = step(ps, x_full, sp, ys, dt)
+        rotor = mix(ps, cmd)
         rc = dict(lay["rotor_command"])
         rt_off = 0
         for name, n in lay["rotor_command"]:
@@ -221,7 +222,7 @@ class HoverModel:
             rt_off += n
         u = rotor[rt_off:rt_off + rc["rotor_thrust"]]
         xc_next = ca.vertcat(*[xn[i] for i in cidx])
-        f = ca.Function("hover_controller", [xs_c, ys, dt], [ca.vertcat(xc_next, u)])
+        f = ca.Function("hover_controller", [xs_c, ys, dt, ps], [ca.vertcat(xc_next, u)])
         self._n_in = (len(cidx), nm)
         self._controller = f
         # central differences: 2 (n_c + n_y) evaluations at once
@@ -279,7 +280,7 @@ class HoverModel:
         C = np.hstack([C0, np.zeros((13, 4))])
         return A, B, C, self.plant_names + tuple(f"rotor_thrust[{j}]" for j in range(4))
 
-    def controller(self, dt: float):
+    def controller(self, dt: float, params=None):
         """(F, G, H, D, residual) of the controller at hover for the period dt; ``residual`` is the largest
         change of the state or the rotor thrusts from their hover values in one step (0 at an equilibrium).
 
@@ -289,14 +290,15 @@ class HoverModel:
         hover), so CasADi's own Jacobian cannot be evaluated at the point itself.  The one-sided
         derivatives agree; the error of the central difference is O(FD_STEP) for these kinks."""
         nc, ny = self._n_in
+        P = self.params if params is None else np.asarray(params, dtype=float)
         y0 = self._measurement_at_hover()
         z0 = np.concatenate([np.zeros(nc), y0])
         n = nc + ny
         E = np.eye(n) * FD_STEP
         Z = np.hstack([z0[:, None] + E, z0[:, None] - E])
-        out = np.array(self._controller_map(Z[:nc], Z[nc:], dt))
+        out = np.array(self._controller_map(Z[:nc], Z[nc:], dt, P))
         J = (out[:, :n] - out[:, n:]) / (2 * FD_STEP)
-        centre = np.array(self._controller(np.zeros(nc), y0, dt)).ravel()
+        centre = np.array(self._controller(np.zeros(nc), y0, dt, P)).ravel()
         F, G = J[:nc, :nc], J[:nc, nc:]
         H, D = J[nc:, :nc], J[nc:, nc:]
         resid = max(float(np.abs(centre[:nc] - self._xc_eq).max()), float(np.abs(centre[nc:] - self.f_hover).max()))
@@ -305,8 +307,14 @@ class HoverModel:
                 raise NotLinearisable(f"the step's Jacobian {name} at hover is not finite (dt = {dt!r} s)")
         return F, G, H, D, resid
 
-    def loop(self, control_rate: float | None = None, time_constant: float | None = None) -> SampledLoop:
-        """The :class:`SampledLoop` at ``control_rate`` (Hz) and motor lag ``time_constant`` (s)."""
+    def param_index(self, name: str) -> int:
+        """The index of a (one-entry) parameter field in the parameter vector :attr:`params`."""
+        return self._param_index(name)
+
+    def loop(self, control_rate: float | None = None, time_constant: float | None = None,
+             params=None) -> SampledLoop:
+        """The :class:`SampledLoop` at ``control_rate`` (Hz) and motor lag ``time_constant`` (s); ``params``: another
+        parameter vector for the controller (default: the scenario's, :attr:`params`)."""
         rate = self.scenario.simulation.control_rate if control_rate is None else control_rate
         lag = self.rotors.time_constant if time_constant is None else time_constant
         if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
@@ -316,7 +324,7 @@ class HoverModel:
         dt = 1.0 / float(rate)
         A, B, C, pnames = self.continuous_plant(float(lag))
         Ad, Bd = zoh(A, B, dt)
-        F, G, H, D, _ = self.controller(dt)
+        F, G, H, D, _ = self.controller(dt, params)
         phi = close_loop(Ad, Bd, C, F, G, H, D)
         return SampledLoop(phi=phi, names=tuple(pnames) + tuple(self.controller_names), dt=dt,
                            time_constant=float(lag))
