@@ -21,7 +21,10 @@ For each airframe below and every (motor lag, control rate) of the grid (lags 5-
 
 and prints a table per airframe and perturbation, the disagreements, and the agreement percentage
 (prediction stable == flight converged) for each perturbation.  Target: >= 95% (on the small one,
-the prediction's claim; the large one is reported beside it).
+the prediction's claim; the large one is reported beside it).  For the large perturbation a second
+prediction is scored too: the linear one *and* the describing-function estimate of
+:mod:`fxtsym.verify.flight_margin` (converges when stable and the flight's initial max |s_omega,i| is
+below ``limit_cycle_s_omega``, the amplitude above which P9's saturation may hold a limit cycle).
 
 Airframes (the practical variant, ``paper_vehicle_practical.toml``'s gains):
 
@@ -48,7 +51,7 @@ from fxtsym import scenarios as S
 from fxtsym.codegen import generate
 from fxtsym.sim.artifacts import load_artifacts
 from fxtsym.sim.engine import simulate
-from fxtsym.verify.flight_margin import predict_model
+from fxtsym.verify.flight_margin import limit_cycle_amplitude, predict_model, reaching_gain_margin
 from fxtsym.verify.linearise import hover_model
 
 LAGS_MS = (5.0, 10.0, 20.0, 35.0, 50.0, 72.0, 100.0, 150.0)
@@ -103,14 +106,16 @@ def fly(scn, art, rate) -> dict:
     """One flight; returns converged (bool), max |e_p| (m) over the last and the middle window, and why."""
     r = simulate(scn, art, backend="c", duration=DURATION, control_rate=rate, h=H)
     if r.diverged or r.t.size == 0:
-        return {"converged": False, "ep_end": math.inf, "ep_mid": math.nan, "why": r.message.split(":")[0] or "diverged"}
+        return {"converged": False, "ep_end": math.inf, "ep_mid": math.nan, "s_omega0": math.nan,
+                "why": r.message.split(":")[0] or "diverged"}
     ep = np.linalg.norm(r.cmd("e_p"), axis=1)
+    s0 = float(np.abs(r.cmd("s_omega")[0]).max())
     e = float(ep[r.t >= r.t[-1] - WINDOW].max())
     mid = float(ep[(r.t >= MID) & (r.t < MID + WINDOW)].max())
     dt = 1.0 / rate
     floor = max(FLOOR_M, 2 * scn.differentiator.L * dt * dt)
     ok = e <= ep[0] and (e < floor or e < 0.5 * mid)
-    return {"converged": ok, "ep_end": e, "ep_mid": mid,
+    return {"converged": ok, "ep_end": e, "ep_mid": mid, "s_omega0": s0,
             "why": f"max |e_p| {mid:.3g} m over [{MID:g}, {MID + WINDOW:g}] s, {e:.3g} m over the last {WINDOW:g} s"}
 
 
@@ -133,6 +138,9 @@ def main(argv=None) -> int:
             art = load_artifacts(gen)
             model = hover_model(scn)
             preds = {(lag_ms, rate): model.loop(rate, lag_ms / 1e3).spectral_radius() for lag_ms in lags for rate in rates}
+            pr = scn.practical
+            a_star = {key: limit_cycle_amplitude(reaching_gain_margin(model, key[1], key[0] / 1e3), pr.attitude_s_linear,
+                                                 pr.attitude_s_margin) for key in preds}
             for pert in PERTURBATIONS:
                 print(f"\n{label} ({scn.vehicle.mass:g} kg, gamma {scn.attitude.gamma:g} rad/s), {pert} perturbation: "
                       f"predicted / flight  (S stable, U unstable; lower case = disagree; ok converged, no not)")
@@ -144,8 +152,11 @@ def main(argv=None) -> int:
                         pred = rho < 1.0
                         fl = fly(_hover(scn, lag_ms / 1e3, pert), art, rate)
                         agree = pred == fl["converged"]
+                        a = a_star[(lag_ms, rate)]
+                        pred_df = pred and fl["s_omega0"] < a
                         rows.append({"airframe": label, "perturbation": pert, "lag_ms": lag_ms, "rate_hz": rate,
-                                     "rho": rho, "predicted": pred, **fl, "agree": agree})
+                                     "rho": rho, "predicted": pred, **fl, "agree": agree, "a_star": a,
+                                     "predicted_df": pred_df, "agree_df": pred_df == fl["converged"]})
                         mark = ("S" if pred else "U") if agree else ("s" if pred else "u")
                         cells.append(f"{mark}:{'ok' if fl['converged'] else 'no'}".rjust(9))
                     print(f"  {lag_ms:6g}  " + "".join(cells), flush=True)
@@ -169,6 +180,15 @@ def main(argv=None) -> int:
         verdict = ("met" if k / n >= TARGET else "NOT met") if pert == "small" else "reported, no target"
         print(f"{pert} perturbation ({off * 100:g} cm, {th * 1e3:g} mrad): {n} flights, {stable} predicted stable, {conv} "
               f"converged; agreement {k}/{n} = {100 * k / n:.1f}%  (target >= {100 * TARGET:.0f}%: {verdict})")
+    sel = [r for r in rows if r["perturbation"] == "large"]
+    n, k = len(sel), sum(r["agree_df"] for r in sel)
+    print(f"large perturbation, linear prediction and the describing-function threshold of |s_omega|: agreement "
+          f"{k}/{n} = {100 * k / n:.1f}%; disagreements:")
+    for r in sel:
+        if not r["agree_df"]:
+            print(f"  {r['airframe']}, {r['lag_ms']:g} ms, {r['rate_hz']:g} Hz: initial max |s_omega| "
+                  f"{r['s_omega0']:.3g} rad/s, threshold {r['a_star']:.3g} rad/s, rho {r['rho']:.5f}: predicted "
+                  f"{'converges' if r['predicted_df'] else 'does not'}, flight {'converged' if r['converged'] else 'did not'}")
     print(f"[{time.perf_counter() - t_start:.0f} s]")
     return 0
 

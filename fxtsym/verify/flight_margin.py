@@ -15,6 +15,18 @@ halves the bracket to :data:`REL_TOL` (relative).  Stability need not be monoton
 rate: the margin is the edge of the stable region that contains the limit (no lag, a fast rate); a
 stable island beyond it is not reported.  Warnings name the scenario's lag or rate when it is outside
 its margin (or within :data:`WARN_FRACTION` of it).
+
+Beyond the linear region: the linearisation is about small perturbations.  After a larger one the
+practical variant's saturations are active, and the one that matters near the lag margin is P9, the
+C^1 saturation of s_omega before the reaching term K0 tau(.) of (52) (found by scaling each gain of the
+linearised loop: a smaller K0 destabilises it, a wider boundary layer P1 or a smaller K_s or k_eps does
+not).  Its describing function N(a) (the first harmonic of the saturation at amplitude a, 1 inside the
+linear region, :func:`describing_gain`) acts on K0 as a factor.  ``reaching_gain_margin`` c* is the
+smallest factor of K0 for which the linearised loop stays stable (stable for every factor in [c*, 1]),
+and ``limit_cycle_s_omega`` the amplitude a* with N(a*) = c*: the describing-function estimate of the
+amplitude of |s_omega| above which the saturated loop oscillates instead of returning to hover (the
+unstable limit cycle that bounds the region of attraction).  A warning when c* > WARN_FRACTION (less
+than 20% gain margin).  ``bench/bench_flight_prediction.py`` checks both against flights.
 """
 from __future__ import annotations
 
@@ -22,12 +34,15 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.integrate import quad
+from scipy.optimize import brentq
 
 from ..core.errors import FxtWarning
 from .linearise import ASSUMPTIONS, HoverModel, NotLinearisable, hover_model
 
 __all__ = ["FlightPrediction", "FlightWarning", "predict", "predict_model", "NotLinearisable", "report_section",
-           "markdown", "LAG_CEILING", "RATE_CEILING", "RATE_FLOOR", "REL_TOL"]
+           "markdown", "describing_gain", "reaching_gain_margin", "limit_cycle_amplitude", "LAG_CEILING",
+           "RATE_CEILING", "RATE_FLOOR", "REL_TOL"]
 
 #: the largest motor lag searched (s)
 LAG_CEILING = 1.0
@@ -43,6 +58,8 @@ GRID_POINTS = 25
 REL_TOL = 1e-3
 #: a warning also when the scenario's value is within this fraction of its margin
 WARN_FRACTION = 0.8
+#: the smallest factor of K0 searched by :func:`reaching_gain_margin`
+GAIN_FLOOR = 1e-3
 
 
 class FlightWarning(FxtWarning):
@@ -75,6 +92,12 @@ class FlightPrediction:
         what the linearisation holds fixed or leaves out.
     equilibrium_residual : float
         the largest change of the controller state or rotor thrusts in one step at hover (0 at an equilibrium).
+    reaching_gain_margin : float
+        c*: the loop stays stable with K0 scaled by any factor in [c*, 1] (0: by any factor down to
+        :data:`GAIN_FLOOR`; nan when unstable at c = 1).
+    limit_cycle_s_omega : float
+        rad/s: the describing-function amplitude of |s_omega| at which P9's saturation brings the loop to its
+        margin (``inf``: none; nan when unstable, or without P9).
     """
     control_rate: float
     time_constant: float
@@ -87,6 +110,8 @@ class FlightPrediction:
     warnings: tuple
     assumptions: tuple = ASSUMPTIONS
     equilibrium_residual: float = 0.0
+    reaching_gain_margin: float = math.nan
+    limit_cycle_s_omega: float = math.nan
 
     def to_dict(self) -> dict:
         """JSON-ready: eigenvalues as [re, im] pairs, infinities as None with a note."""
@@ -102,6 +127,12 @@ class FlightPrediction:
                 "lowest_stable_rate_hz": self.lowest_stable_rate if math.isfinite(self.lowest_stable_rate) else None,
                 "lowest_stable_rate_note": ("" if math.isfinite(self.lowest_stable_rate) else
                                             f"unstable even at {RATE_CEILING:g} Hz"),
+                "reaching_gain_margin": None if math.isnan(self.reaching_gain_margin) else self.reaching_gain_margin,
+                "limit_cycle_s_omega": (None if not math.isfinite(self.limit_cycle_s_omega) else
+                                        self.limit_cycle_s_omega),
+                "limit_cycle_s_omega_note": ("none: stable for every reduction of K0" if self.limit_cycle_s_omega == math.inf
+                                             else "" if math.isfinite(self.limit_cycle_s_omega) else
+                                             "not computed (unstable, or no P9 saturation)"),
                 "warnings": list(self.warnings), "assumptions": list(self.assumptions),
                 "equilibrium_residual": self.equilibrium_residual}
 
@@ -165,6 +196,57 @@ def lowest_stable_rate(model: HoverModel, lag: float) -> float:
     return _bisect(ok, a, b)
 
 
+def describing_gain(a: float, r: float, w: float) -> float:
+    """N(a): the describing function of P9's C^1 saturation (linear region r, margin w; see
+    :func:`fxtsym.core.limits.soft_saturation`) at amplitude a: (2/(pi a)) int_0^pi sat(a sin t) sin t dt.
+    1 for a <= r; it falls towards 4 (r + w)/(pi a) for large a."""
+    if a <= r:
+        return 1.0
+
+    def sat(x):
+        return min(x, r) + w * math.tanh(max(x - r, 0.0) / w)
+    # the integrand is symmetric about pi/2; split where a sin t = r
+    t_r = math.asin(r / a)
+    val = quad(lambda t: sat(a * math.sin(t)) * math.sin(t), 0.0, t_r)[0]
+    val += quad(lambda t: sat(a * math.sin(t)) * math.sin(t), t_r, math.pi / 2)[0]
+    return 4.0 * val / (math.pi * a)
+
+
+def _scaled_k0(model: HoverModel, c: float):
+    P = model.params.copy()
+    i = model.param_index("K0")
+    P[i:i + 3] *= c
+    return P
+
+
+def reaching_gain_margin(model: HoverModel, rate: float, lag: float) -> float:
+    """c*: the smallest factor of K0 (the reaching gain of (52)) down to which the loop stays stable, found
+    from c = 1 downwards (first crossing on a grid, then bisection); nan when unstable at c = 1."""
+    def ok(c):
+        return model.loop(rate, lag, _scaled_k0(model, c)).spectral_radius() < 1.0
+    if not ok(1.0):
+        return math.nan
+    hit = _first_crossing(ok, np.geomspace(1.0, GAIN_FLOOR, GRID_POINTS))
+    if hit is None:
+        return 0.0
+    a, b = hit
+    return _bisect(ok, a, b)
+
+
+def limit_cycle_amplitude(c: float, r: float, w: float) -> float:
+    """a* with describing_gain(a*) = c (rad/s of s_omega); inf for c = 0, r for c >= 1, nan for nan."""
+    if math.isnan(c) or not math.isfinite(r):
+        return math.nan
+    if c <= 0.0:
+        return math.inf
+    if c >= 1.0:
+        return r
+    hi = 2 * r + w
+    while describing_gain(hi, r, w) > c:
+        hi *= 2
+    return brentq(lambda a: describing_gain(a, r, w) - c, r, hi, xtol=1e-9 * hi)
+
+
 def predict_model(model: HoverModel, control_rate: float | None = None,
                   time_constant: float | None = None) -> FlightPrediction:
     """The :class:`FlightPrediction` of a built :class:`~.linearise.HoverModel` at a rate and lag (the
@@ -181,6 +263,9 @@ def predict_model(model: HoverModel, control_rate: float | None = None,
     lag_max = largest_stable_lag(model, rate)
     rate_min = lowest_stable_rate(model, lag)
     *_, resid = model.controller(loop.dt)
+    c_star = reaching_gain_margin(model, rate, lag)
+    pr = scn.practical
+    a_star = limit_cycle_amplitude(c_star, pr.attitude_s_linear, pr.attitude_s_margin)
     warn = []
     if not stable:
         warn.append(f"predicted unstable at hover: spectral radius {rho:.4f} >= 1 (mode at {f_dom:.3g} Hz) with motor "
@@ -198,10 +283,14 @@ def predict_model(model: HoverModel, control_rate: float | None = None,
     elif rate_min > 0 and rate < rate_min / WARN_FRACTION:
         warn.append(f"control rate {rate:.6g} Hz is within {100 * (1 - WARN_FRACTION):.0f}% of the lowest stable rate "
                     f"{rate_min:.4g} Hz")
+    if stable and c_star > WARN_FRACTION:
+        warn.append(f"stable at hover, but a {100 * (1 - c_star):.3g}% lower attitude reaching gain K0 makes it unstable: "
+                    f"after a perturbation with |s_omega| above about {a_star:.3g} rad/s the saturation P9 may hold it "
+                    f"in a limit cycle (describing-function estimate)")
     return FlightPrediction(control_rate=rate, time_constant=lag, eigenvalues=tuple(complex(z) for z in ev),
                             spectral_radius=rho, stable=stable, dominant_frequency_hz=f_dom,
                             largest_stable_lag=lag_max, lowest_stable_rate=rate_min, warnings=tuple(warn),
-                            equilibrium_residual=resid)
+                            equilibrium_residual=resid, reaching_gain_margin=c_star, limit_cycle_s_omega=a_star)
 
 
 def predict(scenario, control_rate: float | None = None, time_constant: float | None = None) -> FlightPrediction:
@@ -259,6 +348,12 @@ def markdown(section: dict) -> list:
              else section["largest_stable_lag_note"]) + " |",
           f"| lowest stable control rate at this lag | "
           + (f"{rate_min:.4g} Hz" if rate_min is not None else section["lowest_stable_rate_note"]) + " |",
+          f"| reaching gain margin (K0 may fall to this factor) | "
+          + (f"{section['reaching_gain_margin']:.4g}" if section["reaching_gain_margin"] is not None else "unstable")
+          + " |",
+          f"| limit-cycle threshold of \\|s_omega\\| (describing function of P9) | "
+          + (f"{section['limit_cycle_s_omega']:.4g} rad/s" if section["limit_cycle_s_omega"] is not None
+             else section["limit_cycle_s_omega_note"]) + " |",
           f"| equilibrium residual of the step at hover | {section['equilibrium_residual']:.3g} |",
           f"| warnings | {'; '.join(section['warnings']) or 'none'} |", "",
           f"Eigenvalues ({len(ev)}, largest modulus first): "

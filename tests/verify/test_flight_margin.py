@@ -1,8 +1,10 @@
 """The flight prediction (fxtsym.verify.flight_margin): margins by bisection, warnings, and against flights.
 
 The flights are fxtsym's own simulator running the generated C (rotors with lag, the mixer), an
-independent path from the linearisation: hover at the origin from a 5 cm offset and a 0.05 rad tilt,
-no disturbance; "converged" means max |e_p| < 1 cm over the last 2 s of 10 s.
+independent path from the linearisation: hover at the origin from a 1 mm offset along x, y, z and a
+1 mrad tilt, no disturbance; "converged" means no divergence and max |e_p| over the last 2 s of 12 s
+at most the initial |e_p| and below half its max over [4, 6] s, or below the differentiator's floor
+max(1e-6 m, 2 L dt^2) (the criterion of bench/bench_flight_prediction.py).
 """
 import dataclasses
 import math
@@ -91,18 +93,21 @@ def _hover(scn, lag):
     rotors = dataclasses.replace(scn.vehicle.rotors, time_constant=lag)
     return S.replace(scn, vehicle={"rotors": rotors}, trajectory={"p_d": Z, "psi_d": sp.Integer(0)},
                      disturbances={"d1": Z, "d2": Z, "d3": Z},
-                     initial={"p": (0.05, 0.05, 0.05), "v": (0.0, 0.0, 0.0), "omega": (0.0, 0.0, 0.0),
-                              "q": (math.cos(0.025), math.sin(0.025), 0.0, 0.0)})
+                     initial={"p": (0.001, 0.001, 0.001), "v": (0.0, 0.0, 0.0), "omega": (0.0, 0.0, 0.0),
+                              "q": (math.cos(0.0005), math.sin(0.0005), 0.0, 0.0)})
 
 
-def _converged(scn, art, rate, lag, duration=10.0):
+def _converged(scn, art, rate, lag, duration=12.0):
     from fxtsym.sim.engine import simulate
     dt = 1.0 / rate
     r = simulate(_hover(scn, lag), art, backend="c", duration=duration, control_rate=rate, h=dt / max(1, round(dt / 1e-4)))
     if r.diverged:
         return False
     ep = np.linalg.norm(r.cmd("e_p"), axis=1)
-    return bool(ep[r.t >= r.t[-1] - 2.0].max() < 0.01)
+    late = ep[r.t >= r.t[-1] - 2.0].max()
+    mid = ep[(r.t >= 4.0) & (r.t < 6.0)].max()
+    floor = max(1e-6, 2 * scn.differentiator.L * dt * dt)
+    return bool(late <= ep[0] and (late < floor or late < 0.5 * mid))
 
 
 def _generated(path, tmp):
@@ -121,8 +126,7 @@ def test_flights_on_either_side_of_the_lag_and_rate_margins_agree(tmp_path):
     rate = p.control_rate
     assert _converged(PRAC, art, rate, 0.8 * p.largest_stable_lag)
     assert not _converged(PRAC, art, rate, 1.25 * p.largest_stable_lag)
-    # the rate margin at a lag where it is well inside the grid of rates: 1.8 x the lag margin at 500 Hz is unstable
-    # at every rate; at 0.9 x it is stable down to some rate
+    # the rate margin, at a lag (0.9 x the lag margin at 500 Hz) where the loop is stable down to some rate
     lag = 0.9 * p.largest_stable_lag
     q = predict(PRAC, time_constant=lag)
     assert q.stable and 0 < q.lowest_stable_rate < rate
