@@ -119,7 +119,7 @@ def _generated(path, tmp):
 
 @pytest.mark.slow
 def test_flights_on_either_side_of_the_lag_and_rate_margins_agree(tmp_path):
-    """Slow (about 40 s): generates the practical controller and flies six 10 s flights."""
+    """Slow (about a minute): generates the practical controller and flies four 12 s flights."""
     require_tool("gcc", "gcc")
     art = _generated(PRAC_PATH, tmp_path / "gen")
     p = predict(PRAC)
@@ -136,10 +136,66 @@ def test_flights_on_either_side_of_the_lag_and_rate_margins_agree(tmp_path):
 
 @pytest.mark.slow
 def test_the_stock_crazyflie_does_not_hold_hover_and_gamma_5_does(crazyflie, tmp_path):
-    """Slow (about 40 s): generates two Crazyflie controllers and flies them at the stock 72 ms lag."""
+    """Slow (about a minute): generates two Crazyflie controllers and flies them at the stock 72 ms lag."""
     require_tool("gcc", "gcc")
     for g, expect in ((15.0, False), (5.0, True)):
         path, scn = crazyflie[g]
         art = _generated(path, tmp_path / f"gen{g:g}")
         assert predict(scn).stable is expect
         assert _converged(scn, art, 500.0, 0.072) is expect
+
+
+# -- beyond the linear region: the describing function of P9 --------------------------------------------------
+
+@pytest.mark.parametrize("a", [0.6, 1.0, 3.0, 20.0])
+def test_describing_gain_of_a_near_hard_saturation_is_the_textbook_one(a):
+    """w -> 0: the ideal saturation at r, N(a) = (2/pi)(asin(r/a) + (r/a) sqrt(1 - (r/a)^2))."""
+    from fxtsym.verify.flight_margin import describing_gain
+    r = 0.5
+    x = r / a
+    textbook = 2 / math.pi * (math.asin(x) + x * math.sqrt(1 - x * x))
+    assert describing_gain(a, r, 1e-9) == pytest.approx(textbook, rel=1e-7)
+    assert describing_gain(0.4, r, 0.5) == 1.0
+    # large amplitude: the first harmonic of a square wave of height r + w
+    assert describing_gain(1e5, r, 0.5) == pytest.approx(4 * (r + 0.5) / (math.pi * 1e5), rel=1e-3)
+
+
+def test_limit_cycle_amplitude_inverts_the_describing_gain():
+    from fxtsym.verify.flight_margin import describing_gain, limit_cycle_amplitude
+    for c in (0.9, 0.5, 0.1):
+        a = limit_cycle_amplitude(c, 0.5, 0.5)
+        assert describing_gain(a, 0.5, 0.5) == pytest.approx(c, rel=1e-7)
+    assert limit_cycle_amplitude(0.0, 0.5, 0.5) == math.inf and math.isnan(limit_cycle_amplitude(math.nan, 0.5, 0.5))
+
+
+def test_reaching_gain_margin_is_where_a_scenario_with_scaled_k0_crosses_one():
+    """c* against hover models built from scenarios whose K0 is c* K0 (not the parameter override)."""
+    p = predict(PRAC)
+    c = p.reaching_gain_margin
+    assert 0 < c < 1
+    K0 = np.array(PRAC.attitude.K0)
+    rho = [hover_model(S.replace(PRAC, attitude={"K0": tuple(K0 * f)})).loop().spectral_radius()
+           for f in (c * (1 + 2 * REL_TOL), c * (1 - 2 * REL_TOL))]
+    assert rho[0] < 1 <= rho[1]
+    assert p.limit_cycle_s_omega > PRAC.practical.attitude_s_linear
+
+
+@pytest.mark.slow
+def test_large_perturbations_above_the_threshold_end_in_a_limit_cycle(tmp_path):
+    """Slow (about a minute): two 12 s flights of the practical controller at 0.85 x its lag margin."""
+    require_tool("gcc", "gcc")
+    from fxtsym.sim.engine import simulate
+    art = _generated(PRAC_PATH, tmp_path / "gen")
+    lag = 0.85 * predict(PRAC).largest_stable_lag
+    p = predict(PRAC, time_constant=lag)
+    assert p.stable and any("limit cycle" in w for w in p.warnings)
+    a = p.limit_cycle_s_omega
+    outcomes = {}
+    for off in (0.005, 0.05):
+        scn = S.replace(_hover(PRAC, lag), initial={"p": (off,) * 3, "q": (math.cos(off / 2), math.sin(off / 2), 0.0, 0.0)})
+        r = simulate(scn, art, backend="c", duration=12.0, h=1e-4)
+        s0 = float(np.abs(r.cmd("s_omega")[0]).max())
+        ep = np.linalg.norm(r.cmd("e_p"), axis=1)
+        outcomes[off] = (s0, bool(ep[r.t >= 10].max() < 1e-3))
+    assert outcomes[0.005][0] < a and outcomes[0.005][1]          # below the threshold: back to hover
+    assert outcomes[0.05][0] > a and not outcomes[0.05][1]        # above it: a limit cycle (or worse)
