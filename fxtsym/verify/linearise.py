@@ -20,7 +20,7 @@ z0 = z1 = 0, omega_d = 0, no disturbance), with the plant discretised exactly ov
 
 and the closed loop is x[k+1] = Phi x[k], Phi = [[Ad + Bd D C, Bd H], [G C, F]] (:func:`close_loop`).
 The quaternion enters as its vector part q_v (q = (1, q_v) to first order); the plant state is
-[p, v, q_v, omega] and, with a lag, the four rotor thrusts.
+[p, v, q_v, omega] and, with a lag, the rotor thrusts (as many as the layout has).
 
 What is linearised, and what is not (stated in every prediction, :data:`ASSUMPTIONS`):
 
@@ -52,7 +52,7 @@ from scipy.signal import cont2discrete
 from ..core.errors import FxtError, InputError
 from ..quadrotor import controller as ctl
 from ..quadrotor.plant import plant_rhs
-from ..quadrotor.rotors import allocation, rotor_positions
+from ..quadrotor.rotors import allocation
 
 __all__ = ["NotLinearisable", "HoverModel", "SampledLoop", "hover_model", "close_loop", "zoh", "steady_time",
            "ASSUMPTIONS", "PLANT_STATES", "CONTROLLER_STATES"]
@@ -221,6 +221,11 @@ class HoverModel:
                 break
             rt_off += n
         u = rotor[rt_off:rt_off + rc["rotor_thrust"]]
+        # the rotor thrusts at hover: the mixer's for the command (thrust m g, torque 0)
+        hover_cmd = {k: np.zeros(n) for k, n in lay["command"]}
+        hover_cmd["thrust"] = np.array([self.mass * self.gravity])
+        hover_vec = np.concatenate([hover_cmd[k] for k, _ in lay["command"]])
+        self._hover_thrusts = lambda: np.array(mix(P, hover_vec)).ravel()[rt_off:rt_off + rc["rotor_thrust"]]
         xc_next = ca.vertcat(*[xn[i] for i in cidx])
         f = ca.Function("hover_controller", [xs_c, ys, dt, ps], [ca.vertcat(xc_next, u)])
         self._n_in = (len(cidx), nm)
@@ -242,11 +247,17 @@ class HoverModel:
 
     # -- the plant: (31)-(34) with rotor lag, linearised at hover -------------------------------------------
     def _build_plant(self):
-        r = self.rotors
-        rx, ry = rotor_positions(r.layout, r.arm)
-        A_alloc = allocation(rx, ry, [s * r.c_tau_f for s in r.spin])
+        # the rotor geometry as the controller's parameters hold it (the scenario's [vehicle.rotors]), so that
+        # any number of rotors the layout has is linearised the same way
+        P, lay = self.params, self.layout
+        sizes = dict(lay["params"])
+        geo = {k: P[self._param_index(k):self._param_index(k) + sizes[k]] for k in ("rotor_x", "rotor_y", "rotor_yaw")}
+        n = len(geo["rotor_x"])
+        self.n_rotors = n
+        A_alloc = allocation([float(x) for x in geo["rotor_x"]], [float(y) for y in geo["rotor_y"]],
+                             [float(k) for k in geo["rotor_yaw"]])
         z = ca.SX.sym("z", 12)                        # p, v, q_v, omega
-        f = ca.SX.sym("f", 4)                         # rotor thrusts
+        f = ca.SX.sym("f", n)                         # rotor thrusts
         X = ca.vertcat(z[0:6], 1, z[6:9], z[9:12])
         W = A_alloc @ f
         M = ca.DM(self.M)
@@ -254,7 +265,8 @@ class HoverModel:
         xdot = plant_rhs(X, W[0], W[1:4], zero3, zero3, zero3, self.mass, self.gravity, M)
         zdot = ca.vertcat(xdot[0:6], xdot[7:10], xdot[10:13])
         F = ca.Function("hover_plant", [z, f], [zdot, ca.jacobian(zdot, z), ca.jacobian(zdot, f)])
-        self.f_hover = np.full(4, self.mass * self.gravity / 4)
+        # hover: the rotor thrusts the mixer gives for (m g, 0) (equal thrusts for the symmetric layouts)
+        self.f_hover = np.array(self._hover_thrusts(), dtype=float).ravel()
         r0, A0, B0 = (np.array(o) for o in F(np.zeros(12), self.f_hover))
         self.plant_residual = float(np.abs(r0).max())
         self.A_rigid, self.B_rigid = A0, B0
@@ -271,14 +283,15 @@ class HoverModel:
         A0, B0, C0 = self.A_rigid, self.B_rigid, self.C_rigid
         if time_constant <= 0:
             return A0, B0, C0, self.plant_names
-        A = np.zeros((16, 16))
+        n = self.n_rotors
+        A = np.zeros((12 + n, 12 + n))
         A[0:12, 0:12] = A0
-        A[0:12, 12:16] = B0
-        A[12:16, 12:16] = -np.eye(4) / time_constant
-        B = np.zeros((16, 4))
-        B[12:16, :] = np.eye(4) / time_constant
-        C = np.hstack([C0, np.zeros((13, 4))])
-        return A, B, C, self.plant_names + tuple(f"rotor_thrust[{j}]" for j in range(4))
+        A[0:12, 12:] = B0
+        A[12:, 12:] = -np.eye(n) / time_constant
+        B = np.zeros((12 + n, n))
+        B[12:, :] = np.eye(n) / time_constant
+        C = np.hstack([C0, np.zeros((13, n))])
+        return A, B, C, self.plant_names + tuple(f"rotor_thrust[{j}]" for j in range(n))
 
     def controller(self, dt: float, params=None):
         """(F, G, H, D, residual) of the controller at hover for the period dt; ``residual`` is the largest
