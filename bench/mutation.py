@@ -90,27 +90,27 @@ EQUIVALENT: dict[tuple[str, str, str, str], str] = {
     ("fxtsym/core/so3.py", "quat_normalize", "return ca.if_else(ok, qs / ca.if_else(ok, n, 1.0), ca.vertcat(1, 0, 0, 0))",
      "return ca.if_else(ok, qs / ca.if_else(ok, n, 2.0), ca.vertcat(1, 0, 0, 0))"):
         "the inner guard's value is used only when q = 0, where the outer if_else returns the identity instead",
-    ("fxtsym/verify/certificate.py", "_bracket_end", "cin = certify_phi(lin, with_min=False)", "cin = certify_phi(lin, )"):
+    ("fxtsym/verify/positivity_brackets.py", "_bracket_end", "cin = certify_phi(lin, with_min=False)", "cin = certify_phi(lin, )"):
         "with_min only adds the (non-rigorous, unused here) mpmath min/argmin to the certificate; the bracket is the same",
     ("fxtsym/verify/bounds.py", "sup_abs", "if v > best:", "if v >= best:"):
         "differs only on an exact tie: the proved lower bound is the same value; argmax then names another point "
         "where |f| takes that same value",
-    ("fxtsym/verify/certificate.py", "phi_min", "m2, x2 = _phi_min_c(c, 45)", "m2, x2 = _phi_min_c(c, 46)"):
+    ("fxtsym/verify/phi_minimum.py", "phi_min", "m2, x2 = phi_min_of_c(c, 45)", "m2, x2 = phi_min_of_c(c, 46)"):
         "the cross-check runs at 46 instead of 45 digits: both agree with the 30-digit run to 1e-25, and the "
         "returned floats are the same",
     ("fxtsym/verify/checker.py", "_chk_dpsi", "t = arb_series([A, 1], prec=2)", "t = arb_series([A, 1], prec=None)"):
         "prec is the series length: with the default length more Taylor terms are carried, the coefficient of order "
         "1 (the enclosure of psi') is the same",
-    ("fxtsym/verify/certificate.py", "_grid",
+    ("fxtsym/verify/phi_minimum.py", "_grid",
      "small = [mp.power(10, -mp.mpf(j) / 25) for j in range(300, 58, -1)]   # [1e-12, 0.0048]",
      "small = [mp.power(10, -mp.mpf(j) / 25) for j in range(300, 58, -2)]   # [1e-12, 0.0048]"):
         "the grid only brackets the local minima, which are then the roots of phi' found in the bracket: with every "
         "second point of [1e-12, 0.0048] the same roots are found (phi_min equal to the last bit for lambda = 1.9, "
         "2, 3, 5, 8, 1e3, 1e6, 1e9, 1e12, where the dip moves through that part of the grid)",
-    ("fxtsym/verify/certificate.py", "_phi_min_c", "for i in range(1, len(xs) - 1):", "for i in range(2, len(xs) - 1):"):
+    ("fxtsym/verify/phi_minimum.py", "phi_min_of_c", "for i in range(1, len(xs) - 1):", "for i in range(2, len(xs) - 1):"):
         "grid index 1 (x = 1.096e-12) would be a local minimum only if phi's dip (near 0.3 c^(-1/2)) were there, "
         "i.e. c ~ 1e23; phi_min refuses c > 1e22 (PHI_MIN_C_MAX), where the dip is at 2.4e-12 or above (index >= 9)",
-    ("fxtsym/verify/certificate.py", "_phi_min_c",
+    ("fxtsym/verify/phi_minimum.py", "phi_min_of_c",
      "cands.append((1 / mp.tanh(1), mp.mpf(0)))     # x = 0 (a local maximum, never the minimum)",
      "cands.append((2 / mp.tanh(1), mp.mpf(0)))     # x = 0 (a local maximum, never the minimum)"):
         "phi(x) = (1 - 2|x|/3)/tanh(1) + o(x), so phi(0) = 1/tanh(1) is a local maximum and a dip below it is on the "

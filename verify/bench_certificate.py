@@ -10,6 +10,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from fxtsym.verify import certificate as C  # noqa: E402
+from fxtsym.verify import positivity_brackets as PB  # noqa: E402
 
 
 def timed(fn, n=3):
@@ -30,7 +31,7 @@ def main():
     print(f"certify_phi(3.0, with_min=False) best of 3 {best_p:.4f} s   median {med_p:.4f} s")
     bc, mc, ok = timed(lambda: C.check_certificate(cert.to_dict()))
     print(f"check_certificate                best of 3 {bc:.4f} s   median {mc:.4f} s   ok={ok}")
-    bp, mp_, (lo, hi) = timed(lambda: C.positivity_range(6))
+    bp, mp_, (lo, hi) = timed(lambda: PB.positivity_range(6))
     print(f"positivity_range(6)              best of 3 {bp:.4f} s   median {mp_:.4f} s")
     print(f"  lower end in [{lo.lo!r}, {lo.hi!r}]  (lambda* = {lo.lam_star}, {lo.exact})")
     print(f"  upper end in [{hi.lo!r}, {hi.hi!r}]  (lambda* = {hi.lam_star}, {hi.exact})")

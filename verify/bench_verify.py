@@ -19,6 +19,7 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, ROOT)
 
 from fxtsym.verify import certificate as C  # noqa: E402
+from fxtsym.verify import positivity_brackets as PB  # noqa: E402
 
 CERT_TARGET = 10.0
 VERIFY_TARGET = 60.0
@@ -45,7 +46,7 @@ def main(argv=None):
           f"max {worst:.3f} s  -> {cert.status}, {cert.regions['middle']['boxes']} boxes")
     bc, mc, _, ok = timed(lambda: C.check_certificate(cert.to_dict()), a.runs)
     print(f"independent re-check (check_certificate):              best {bc:.3f} s  median {mc:.3f} s  -> {ok}")
-    bp, mpr, _, _ = timed(lambda: C.admissible_design_range(6), 1)
+    bp, mpr, _, _ = timed(lambda: PB.admissible_design_range(6), 1)
     print(f"positivity window + design range (6 digits):           {bp:.3f} s")
 
     times = []

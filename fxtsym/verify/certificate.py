@@ -21,7 +21,7 @@ Three facts organise everything in this module:
    P = {lambda : phi_lambda > 0 on R} = intersection over x of those sets is an *interval*
    (convex): if certify_phi proves lambda_1 and lambda_2, every lambda in between is proved.
 
-Exact description of P found here (see :func:`positivity_range`):
+Exact description of P (proved by :func:`fxtsym.verify.positivity_brackets.positivity_range`):
 
 * lower end: lambda_lo = 1/tanh(1) - 1/2 = 0.8130352854993313036...  (c = -1/2), *included*.
   For c < -1/2, psi/tc -> 1/2 + c < 0 as a -> oo (G -> 1, s2/tc -> 0), so phi < 0 at some
@@ -57,22 +57,19 @@ from flint import arb, ctx
 
 from ..core.errors import InputError
 from ..core.numeric import check_lambda
+from . import psi as psi_terms
 from .checker import DEFAULT_PREC as _DEFAULT_PREC, LAMBDA_LO_STR, arb_precision, check_certificate, claim_text
+from .phi_minimum import PHI_MIN_C_MAX, phi_min, phi_min_of_c, phi_mp
 
 __all__ = [
     "PhiCertificate",
-    "Bracket",
     "certify_phi",
     "certify_lower_endpoint",
     "check_certificate",
     "claim_text",
     "arb_precision",
-    "phi_min",
-    "positivity_range",
-    "admissible_design_range",
     "near0_bound",
     "tail_premises",
-    "lambda_hi_estimate",
     "LAMBDA_LO_STR",
 ]
 
@@ -102,17 +99,8 @@ def _f(x: arb, down=True) -> float:
 # ---------------------------------------------------------------------------------------------
 
 def _parts(A: arb, c: arb):
-    """Enclosures over the ball A (A > 0) of tc, s2, G, T, sy, L, y and psi."""
-    r = A.sqrt()
-    tc = r.tanh() / r
-    s2 = r.sech() ** 2
-    y = A * A
-    T = y.tanh()
-    sy = y.sech() ** 2
-    L = A.log()
-    G = T + 2 * y * L * sy
-    psi = tc * (0.5 + c * G) + s2 / 2
-    return tc, s2, G, T, sy, L, y, psi
+    """Enclosures over the ball A (A > 0) of tc, s2, G, T, sy, L, y and psi (:func:`fxtsym.verify.psi.parts`)."""
+    return psi_terms.parts(A, c, psi_terms.ARB)
 
 
 def _psi(A: arb, c: arb) -> arb:
@@ -120,14 +108,9 @@ def _psi(A: arb, c: arb) -> arb:
 
 
 def _dpsi(A: arb, c: arb) -> arb:
-    r"""Enclosure of d psi/da over A, from the closed form (checked against mpmath in the tests)
-
-        d tc/da = (s2 - tc)/(2a),   d s2/da = -s2 tc,   dG/da = 4 a sech^2(y) (1 + L - 2 y L tanh y),
-        psi'    = (s2 - tc)/(2a) (1/2 + c G) + c tc dG/da - s2 tc/2.
-    """
-    tc, s2, G, T, sy, L, y, _ = _parts(A, c)
-    dG = 4 * A * sy * (1 + L - 2 * y * L * T)
-    return (s2 - tc) / (2 * A) * (0.5 + c * G) + c * tc * dG - s2 * tc / 2
+    """Enclosure of d psi/da over A, from the closed form of :mod:`fxtsym.verify.psi` (checked against mpmath in the
+    tests)."""
+    return psi_terms.dpsi(_parts(A, c), A, c)
 
 
 def _p(A: arb, c: arb) -> arb:
@@ -333,7 +316,7 @@ def _find_tail_counterexample(c: arb, R: float):
 
 def _mp_phi_str(x, c_mp, dps=40):
     with mp.workdps(dps):
-        return mp.nstr(_mp_phi(mp.mpf(x), c_mp), 30)
+        return mp.nstr(phi_mp(mp.mpf(x), c_mp), 30)
 
 
 def _certify(c: arb, lam_repr, c_repr: str, c_mp, R, min_width, max_boxes, prec, with_min=True) -> PhiCertificate:
@@ -396,7 +379,7 @@ def _certify(c: arb, lam_repr, c_repr: str, c_mp, R, min_width, max_boxes, prec,
         "box_list": boxes,
     }
     # ---- outcome ------------------------------------------------------------------------------
-    phi_up = phi_mp = phi_up_str = psi_up = None
+    phi_up = phi_at_cex = phi_up_str = psi_up = None
     if cex is not None:
         status = "counterexample"
         with arb_precision(max(ctx.prec, 128)):
@@ -417,7 +400,7 @@ def _certify(c: arb, lam_repr, c_repr: str, c_mp, R, min_width, max_boxes, prec,
                 notes.append("phi = (p/T1) psi with p = exp(c tanh(x^2) ln|x|) > 0 and psi(x) < 0 proved by arb; "
                              "no binary64 upper bound of phi(x) itself is stated (|phi(x)| underflows binary64 or "
                              "its ball is not resolved); the proved claim is psi(x) <= psi_counterexample_upper < 0")
-        phi_mp = _mp_phi_str(cex, c_mp)
+        phi_at_cex = _mp_phi_str(cex, c_mp)
     elif status == "proved":
         if not (nb["proved"] and tail["proved"] and regions["middle"]["complete"]):
             status = "inconclusive"
@@ -427,7 +410,7 @@ def _certify(c: arb, lam_repr, c_repr: str, c_mp, R, min_width, max_boxes, prec,
     positive = status == "proved"
     mn, amin = (math.nan, None)
     if with_min:
-        mn, amin = _phi_min_c(c_mp, 30)
+        mn, amin = phi_min_of_c(c_mp, 30)
         mn = float(mn)
         amin = None if (amin is None or mp.isinf(amin)) else float(amin)
         if math.isnan(mn):
@@ -435,7 +418,7 @@ def _certify(c: arb, lam_repr, c_repr: str, c_mp, R, min_width, max_boxes, prec,
     return PhiCertificate(
         lam=lam_repr, c=c_repr, positive=positive, status=status, regions=regions,
         min=mn, argmin=amin, counterexample=cex, phi_counterexample_upper=phi_up,
-        phi_counterexample_upper_str=phi_up_str, phi_counterexample_mp=phi_mp, seconds=time.perf_counter() - t0,
+        phi_counterexample_upper_str=phi_up_str, phi_counterexample_mp=phi_at_cex, seconds=time.perf_counter() - t0,
         prec=prec, notes=tuple(notes), psi_counterexample_upper=psi_up)
 
 
@@ -482,233 +465,3 @@ def certify_lower_endpoint(R: float | None = None, *, prec: int = _DEFAULT_PREC)
     with arb_precision(prec):
         c = arb(-0.5)
         return _certify(c, LAMBDA_LO_STR, "-0.5", mp.mpf(-0.5), R, 2.0 ** -44, 400_000, prec, True)
-
-
-# ---------------------------------------------------------------------------------------------
-# mpmath: minimum of phi
-# ---------------------------------------------------------------------------------------------
-
-def _mp_parts(a, c):
-    r = mp.sqrt(a)
-    tc = mp.tanh(r) / r
-    s2 = mp.sech(r) ** 2
-    y = a * a
-    T = mp.tanh(y)
-    sy = mp.sech(y) ** 2
-    L = mp.log(a)
-    G = T + 2 * y * L * sy
-    psi = tc * (mp.mpf(1) / 2 + c * G) + s2 / 2
-    return tc, s2, G, T, sy, L, y, psi
-
-
-def _mp_phi(a, c):
-    a = abs(a)
-    if a == 0:
-        return 1 / mp.tanh(1)
-    psi = _mp_parts(a, c)[-1]
-    return mp.exp(c * mp.tanh(a * a) * mp.log(a)) * psi / mp.tanh(1)
-
-
-def _mp_dphi(a, c):
-    """phi'(a) = (p/T1) (psi' + c G psi / a)   (p' = p c G / a)."""
-    tc, s2, G, T, sy, L, y, psi = _mp_parts(a, c)
-    dG = 4 * a * sy * (1 + L - 2 * y * L * T)
-    dpsi = (s2 - tc) / (2 * a) * (mp.mpf(1) / 2 + c * G) + c * tc * dG - s2 * tc / 2
-    p = mp.exp(c * T * L)
-    return p / mp.tanh(1) * (dpsi + c * G * psi / a)
-
-
-def _grid():
-    # geometric below 0.005: for large lambda the dip of phi sits near a ~ c^(-1/2), e.g. 1e-3 for c = 1e6
-    small = [mp.power(10, -mp.mpf(j) / 25) for j in range(300, 58, -1)]   # [1e-12, 0.0048]
-    lin = [mp.mpf(i) / 200 for i in range(1, 801)]                    # (0, 4]
-    geo = [4 * mp.power(10, mp.mpf(j) / 50) for j in range(1, 301)]   # (4, 4e6]
-    return small + lin + geo
-
-
-#: largest c for which the grid of :func:`_phi_min_c` (from 1e-12) holds phi's dip, near 0.3 c^(-1/2)
-PHI_MIN_C_MAX = 1e22
-
-
-def _phi_min_c(c, dps):
-    """Global infimum of phi over R (as mpf) and a minimiser (mpf, or +inf if not attained); (nan, None) when
-    c > PHI_MIN_C_MAX, where the dip of phi lies below the grid (phi_min(1e23) would otherwise be phi(0) > 0)."""
-    if c > PHI_MIN_C_MAX:
-        return mp.nan, None
-    with mp.workdps(dps):
-        c = mp.mpf(c)
-        xs = _grid()
-        vals = [_mp_phi(x, c) for x in xs]
-        cands = []
-        for i in range(1, len(xs) - 1):
-            if vals[i] <= vals[i - 1] and vals[i] <= vals[i + 1]:
-                lo, hi = xs[i - 1], xs[i + 1]
-                f = lambda t: _mp_dphi(t, c)
-                try:
-                    if f(lo) < 0 < f(hi):
-                        x = mp.findroot(f, (lo, hi), solver="anderson")
-                        if not lo <= x <= hi:
-                            x = mp.findroot(f, (lo, hi), solver="bisect")
-                    else:
-                        x = xs[i]
-                except (ValueError, ZeroDivisionError):
-                    x = mp.findroot(f, (lo, hi), solver="bisect")
-                cands.append((_mp_phi(x, c), x))
-        half = mp.mpf(1) / 2
-        if c > half:
-            lim = mp.inf
-        elif c == half:
-            lim = 1 / mp.tanh(1)
-        else:
-            lim = mp.mpf(0)
-        cands.append((1 / mp.tanh(1), mp.mpf(0)))     # x = 0 (a local maximum, never the minimum)
-        best = min(cands, key=lambda t: t[0])
-        if lim < best[0]:
-            return lim, mp.inf
-        return best
-
-
-def phi_min(lam) -> tuple[float, float]:
-    r"""Global minimum of phi_lambda over R and a minimiser x >= 0 (mpmath, 30 and 45 digits).
-
-    Method: phi is evaluated on a grid of 1342 points of [1e-12, 4e6] (geometric below 0.005, step
-    0.005 up to 4, then geometric), every grid-local minimum is refined by a bracketing root search on the closed form
-    phi' = (p/T1)(psi' + c G psi / a); x = 0 (phi(0) = 1/T1, a local maximum) and the limit at
-    infinity (+oo if c > 1/2, 1/T1 if c = 1/2, 0 if c < 1/2) are compared too.  The computation is
-    repeated at 45 digits and the two results must agree to 1e-25 (else RuntimeError).
-
-    Returns ``(min, argmin)`` as floats.  If the infimum is only approached as |x| -> oo
-    (-1/2 <= c < 1/2, where inf phi = 0 is not attained), ``argmin`` is ``math.inf``.
-    """
-    lamf = check_lambda(lam)
-    with mp.workdps(60):
-        c = mp.mpf(lamf) - 1 / mp.tanh(1)
-    if c > PHI_MIN_C_MAX:
-        raise InputError(f"lam={lamf!r}: phi_min is computed for lambda - 1/tanh(1) <= {PHI_MIN_C_MAX:g} only "
-                         f"(its grid starts at 1e-12; phi's dip lies near 0.3 (lambda - 1/tanh(1))^(-1/2))")
-    m1, x1 = _phi_min_c(c, 30)
-    m2, x2 = _phi_min_c(c, 45)
-    with mp.workdps(45):
-        if mp.isinf(x1) != mp.isinf(x2):
-            raise RuntimeError(f"phi_min({lamf}): precisions disagree on where the infimum is")
-        if not mp.isinf(x1) and (abs(m1 - m2) > mp.mpf(10) ** -25 * max(1, abs(m2))
-                                 or abs(x1 - x2) > mp.mpf(10) ** -20 * max(1, abs(x2))):
-            raise RuntimeError(f"phi_min({lamf}): 30 and 45 digit results disagree: {m1} vs {m2}")
-    return float(m2), (math.inf if mp.isinf(x2) else float(x2))
-
-
-# ---------------------------------------------------------------------------------------------
-# the positivity range of lambda
-# ---------------------------------------------------------------------------------------------
-
-def _mp_H(a):
-    """c_x = -(tc + s2)/(2 tc G): psi(a, c) = tc G (c - c_x), so for G < 0 psi > 0 iff c < c_x."""
-    tc, s2, G = _mp_parts(a, mp.mpf(0))[:3]
-    return -(tc + s2) / (2 * tc * G)
-
-
-def lambda_hi_estimate(dps: int = 40):
-    """(lambda_hi, x*) as mpf: lambda_hi = 1/T1 + min over 0 < a < s_m of c_a (not rigorous by itself)."""
-    with mp.workdps(dps + 10):
-        f = lambda a: mp.diff(_mp_H, a)
-        a = mp.findroot(f, mp.mpf("0.364"))
-        return +(_mp_H(a) + 1 / mp.tanh(1)), +a
-
-
-@dataclass(frozen=True)
-class Bracket:
-    """A rigorous bracket [lo, hi] of one end lambda* of the positivity set.
-
-    ``inside`` is the end ("lo" or "hi") that certify_phi proved positive; at the other end
-    ``counterexample_x`` has phi < 0 proved by an arb upper bound ``phi_upper``.
-    Iterating gives (lo, hi), so ``lo, hi = bracket`` works.
-    """
-
-    lo: float
-    hi: float
-    inside: str
-    lam_star: str
-    counterexample_x: float
-    phi_upper: float
-    rel_width: float
-    certificate_seconds: float
-    exact: str = ""
-
-    def __iter__(self):
-        return iter((self.lo, self.hi))
-
-    def to_dict(self):
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}
-
-
-def _bracket_end(star_mp, digits, inside_side, label):
-    """Bracket around star_mp: the point on ``inside_side`` must be certified, the other refuted."""
-    rel = 10.0 ** (-digits)
-    with mp.workdps(40):
-        w = mp.mpf(rel) * abs(star_mp)
-        for frac in (mp.mpf(1) / 4, mp.mpf(1) / 16, mp.mpf(1) / 64):
-            below = float(star_mp - frac * w)
-            above = float(star_mp + frac * w)
-            lin, lout = (below, above) if inside_side == "lo" else (above, below)
-            cin = certify_phi(lin, with_min=False)
-            cout = certify_phi(lout, with_min=False)
-            if cin.positive and cout.status == "counterexample":
-                lo, hi = min(lin, lout), max(lin, lout)
-                return Bracket(lo=lo, hi=hi, inside=inside_side, lam_star=mp.nstr(star_mp, 25),
-                               counterexample_x=cout.counterexample,
-                               phi_upper=cout.phi_counterexample_upper,
-                               rel_width=(hi - lo) / float(abs(star_mp)),
-                               certificate_seconds=cin.seconds + cout.seconds, exact=label)
-    raise RuntimeError(f"could not bracket {label} at {digits} digits")
-
-
-def positivity_range(digits: int = 6) -> tuple[Bracket, Bracket]:
-    r"""Rigorous brackets of both ends of P = {lambda > 0 : phi_lambda > 0 on R}.
-
-    P is an interval (psi is affine in c, module docstring, fact 3), so it is determined by its
-    ends.  Returns ``(lo_bracket, hi_bracket)``, each of relative width <= 10^-digits:
-
-    * lower end lambda_lo = 1/tanh(1) - 1/2 (closed form; included in P, see
-      :func:`certify_lower_endpoint`): certify_phi(lo_bracket.hi) is positive and at
-      lo_bracket.lo there is a proved counterexample, at large x (the infimum of phi there is
-      approached only as x -> oo: phi -> 0^- at infinity, so the counterexample is where
-      2 sqrt(x) e^(-2 sqrt x) ~ |1/2 + c|, x ~ 100 for |1/2 + c| ~ 1e-7).
-    * upper end lambda_hi = 8.13442268463... (excluded from P; phi_{lambda_hi} has a double zero at
-      x* = 0.364032...): certify_phi(hi_bracket.lo) is positive, and at hi_bracket.hi there is a
-      proved counterexample near x*.
-
-    Together with convexity: [lo_bracket.hi, hi_bracket.lo] is inside P (proved) and P lies
-    inside (lo_bracket.lo, hi_bracket.hi) (proved).
-    """
-    if not isinstance(digits, int) or digits < 1 or digits > 14:
-        raise InputError(f"digits={digits!r} breaks the rule: an integer in 1..14")
-    with mp.workdps(40):
-        lam_lo = 1 / mp.tanh(1) - mp.mpf(1) / 2
-    lam_hi, _ = lambda_hi_estimate(40)
-    endpoint = certify_lower_endpoint()
-    lo_label = LAMBDA_LO_STR + (" (included: certify_lower_endpoint() proved c = -1/2)" if endpoint.positive
-                                else " (endpoint itself not proved)")
-    lo_b = _bracket_end(lam_lo, digits, "hi", lo_label)
-    hi_b = _bracket_end(lam_hi, digits, "lo", "1/tanh(1) + min_{0<a<s_m} (tc+s2)/(2 tc |G|) (excluded)")
-    return lo_b, hi_b
-
-
-def admissible_design_range(digits: int = 6) -> dict:
-    r"""lambda satisfying both (7) of Lemma 2.2 and phi_lambda > 0 (Lemma 2.3 b)).
-
-    (7) lambda >= (theta/2 + 1)/tanh(1) for some theta > 1  <=>  lambda > 1.5/tanh(1) = 1.96955...
-    Positivity: lambda in [1/tanh(1) - 1/2, lambda_hi).  Since 1.5/tanh(1) > 1/tanh(1) - 1/2, the
-    admissible set is the open interval (1.5/tanh(1), lambda_hi), lambda_hi = 8.13442268...;
-    "proved_inside" is (1.5/tanh(1), hi_bracket.lo] (convexity + the certificate at hi_bracket.lo).
-    """
-    lo_b, hi_b = positivity_range(digits)
-    with mp.workdps(30):
-        l7 = mp.mpf(3) / 2 / mp.tanh(1)
-    return {
-        "condition_7_lower_exclusive": float(l7),
-        "condition_7_lower_str": mp.nstr(l7, 20),
-        "upper_exclusive_bracket": [hi_b.lo, hi_b.hi],
-        "upper_star": hi_b.lam_star,
-        "proved_inside": [float(l7), hi_b.lo],
-        "positivity_lower_bracket": [lo_b.lo, lo_b.hi],
-    }

@@ -225,7 +225,7 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
     from .. import scenarios as scenario_mod
     from ..core.files import OutputFolder
     from .audit import AuditContext, counts, run_audit
-    from .certificate import admissible_design_range, positivity_range
+    from .positivity_brackets import admissible_design_range, positivity_range
     lam = _lam(lam)
     scn = scenario_mod.load(scenario_path, check_gains=False)     # the gain conditions are reported below
     folder = OutputFolder(out_dir, "verify", force=force) if out_dir is not None else None

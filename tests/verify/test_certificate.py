@@ -12,6 +12,9 @@ import pytest
 from reference import phi_ref  # noqa: E402
 
 from fxtsym.verify import certificate as C  # noqa: E402
+from fxtsym.verify import phi_minimum as M  # noqa: E402
+from fxtsym.verify import positivity_brackets as PB  # noqa: E402
+from fxtsym.verify import psi as psi_terms  # noqa: E402
 from fxtsym.core.errors import InputError  # noqa: E402
 
 
@@ -111,7 +114,7 @@ def test_bad_lambda_raises(bad):
         C.certify_phi(bad)
     assert "must be a positive finite number" in str(e.value)
     with pytest.raises(InputError):
-        C.phi_min(bad)
+        M.phi_min(bad)
 
 
 def test_bad_R_raises():
@@ -126,19 +129,19 @@ def test_dpsi_closed_form_matches_mpmath():
     with mp.workdps(40):
         for c in (mp.mpf(-0.5), mp.mpf("1.7"), mp.mpf(7)):
             for a in (mp.mpf("0.05"), mp.mpf("0.364"), mp.mpf("0.9"), mp.mpf("1.7")):
-                num = mp.diff(lambda t: C._mp_parts(t, c)[-1], a)
-                tc, s2, G, T, sy, L, y, psi = C._mp_parts(a, c)
+                num = mp.diff(lambda t: psi_terms.parts(t, c, psi_terms.MPMATH)[-1], a)
+                tc, s2, G, T, sy, L, y, psi = psi_terms.parts(a, c, psi_terms.MPMATH)
                 dG = 4 * a * sy * (1 + L - 2 * y * L * T)
                 closed = (s2 - tc) / (2 * a) * (mp.mpf(1) / 2 + c * G) + c * tc * dG - s2 * tc / 2
                 assert abs(num - closed) < mp.mpf(10) ** -15
                 # and phi' = (p/T1)(psi' + c G psi/a); the mpmath phi is the reference phi
                 lam = c + 1 / mp.tanh(1)
-                assert abs(C._mp_phi(a, c) - phi_ref(a, lam)) < mp.mpf(10) ** -30
-                assert abs(mp.diff(lambda t: C._mp_phi(t, c), a) - C._mp_dphi(a, c)) < mp.mpf(10) ** -15
+                assert abs(M.phi_mp(a, c) - phi_ref(a, lam)) < mp.mpf(10) ** -30
+                assert abs(mp.diff(lambda t: M.phi_mp(t, c), a) - M.dphi_mp(a, c)) < mp.mpf(10) ** -15
 
 
 def test_phi_min_lambda3_against_dense_scan():
-    m, x = C.phi_min(3.0)
+    m, x = M.phi_min(3.0)
     assert 0.44 < x < 0.45 and 0.6 < m < 0.61
     with mp.workdps(30):
         assert abs(phi_ref(x, 3.0) - m) < 1e-15
@@ -152,13 +155,13 @@ def test_phi_min_lambda3_against_dense_scan():
 
 def test_phi_min_infimum_at_infinity():
     # -1/2 < c < 1/2: phi > 0 but phi -> 0 as x -> oo
-    m, x = C.phi_min(1.0)
+    m, x = M.phi_min(1.0)
     assert m == 0.0 and x == math.inf
     assert 0 < phi_ref(1000, 1.0) < 1e-2
 
 
 def test_positivity_range_brackets():
-    lo_b, hi_b = C.positivity_range(6)
+    lo_b, hi_b = PB.positivity_range(6)
     with mp.workdps(40):
         lam_lo = 1 / mp.tanh(1) - mp.mpf(1) / 2
     for b in (lo_b, hi_b):
@@ -193,7 +196,7 @@ def test_convexity_sweep():
 
 
 def test_admissible_design_range():
-    r = C.admissible_design_range(6)
+    r = PB.admissible_design_range(6)
     assert abs(r["condition_7_lower_exclusive"] - 1.5 / math.tanh(1)) < 1e-15
     lo, hi = r["upper_exclusive_bracket"]
     assert r["proved_inside"] == [r["condition_7_lower_exclusive"], lo]
@@ -211,7 +214,7 @@ def test_inconclusive_path_and_precisions():
 
 def test_phi_min_finds_the_narrow_dip_of_large_lambda():
     # for lambda = 1e6 the negative dip of phi sits near x ~ 4.5e-4, far below a uniform grid's step
-    m, x = C.phi_min(1e6)
+    m, x = M.phi_min(1e6)
     assert m < 0 and 1e-4 < x < 1e-2
     assert float(phi_ref(x, 1e6)) < 0
 
@@ -229,13 +232,13 @@ def test_bracket_falls_back_to_narrower_brackets(monkeypatch, fail_first, frac):
             return types.SimpleNamespace(positive=False, status="inconclusive", seconds=0.0, counterexample=None,
                                          phi_counterexample_upper=None)
         return orig(lam, **kw)
-    monkeypatch.setattr(C, "certify_phi", flaky)
-    lam_hi, _ = C.lambda_hi_estimate(40)
+    monkeypatch.setattr(PB, "certify_phi", flaky)
+    lam_hi, _ = PB.lambda_hi_estimate(40)
     if frac is None:
         with pytest.raises(RuntimeError, match="could not bracket"):
-            C._bracket_end(lam_hi, 6, "lo", "hi end")
+            PB._bracket_end(lam_hi, 6, "lo", "hi end")
         return
-    b = C._bracket_end(lam_hi, 6, "lo", "hi end")
+    b = PB._bracket_end(lam_hi, 6, "lo", "hi end")
     assert b.lo < float(lam_hi) < b.hi and b.inside == "lo" and b.exact == "hi end"
     assert b.rel_width == pytest.approx(2 * frac * 1e-6, rel=1e-6)
     assert b.phi_upper < 0 and phi_ref(b.counterexample_x, b.hi) < 0
@@ -302,9 +305,9 @@ def test_phi_min_bisection_fallback(monkeypatch):
         if k.get("solver") == "anderson":
             raise ValueError("anderson refused")
         return orig(*a, **k)
-    want = C.phi_min(3.0)
-    monkeypatch.setattr(C.mp, "findroot", no_anderson)
-    got = C.phi_min(3.0)
+    want = M.phi_min(3.0)
+    monkeypatch.setattr(M.mp, "findroot", no_anderson)
+    got = M.phi_min(3.0)
     assert got[0] == pytest.approx(want[0], rel=1e-14) and got[1] == pytest.approx(want[1], rel=1e-12)
 
 
@@ -320,15 +323,15 @@ def test_phi_min_bisects_when_the_secant_root_leaves_the_bracket(monkeypatch):
         if k.get("solver") != "bisect":
             return mp.mpf(1e6)
         return orig(f, x0, **k)
-    want = C.phi_min(3.0)
-    monkeypatch.setattr(C.mp, "findroot", outside)
-    got = C.phi_min(3.0)
+    want = M.phi_min(3.0)
+    monkeypatch.setattr(M.mp, "findroot", outside)
+    got = M.phi_min(3.0)
     assert got[0] == pytest.approx(want[0], rel=1e-14) and got[1] == pytest.approx(want[1], rel=1e-12)
     assert "anderson" in solvers and "bisect" in solvers
 
 
 def test_admissible_design_range_default_is_six_digits():
-    r = C.admissible_design_range()
+    r = PB.admissible_design_range()
     lo, hi = r["upper_exclusive_bracket"]
     assert 1e-7 < (hi - lo) / hi <= 1e-6
 
@@ -351,7 +354,7 @@ def _golden_min(f, lo, hi, n=120):
 def test_phi_min_for_huge_lambda_finds_the_dip_near_zero(lam):
     """For large lambda the minimum of phi sits near 0.3 (lambda - 1/tanh 1)^(-1/2) (3e-7, 2.4e-12): phi_min
     agrees with a golden-section search of the 50-digit reference phi over log x around it."""
-    m, x = C.phi_min(lam)
+    m, x = M.phi_min(lam)
     c = lam - 1 / math.tanh(1)
     with mp.workdps(50):
         ref_m, ref_u = _golden_min(lambda u: phi_ref(mp.exp(u), lam), mp.log(0.01 / math.sqrt(c)),
@@ -366,7 +369,7 @@ def test_phi_min_refuses_a_lambda_whose_dip_is_below_its_grid():
     1/tanh(1) > 0 there.  It now refuses by name, and the certificate reports no min (with a note)."""
     from fxtsym.core.errors import InputError
     with pytest.raises(InputError, match=r"lam=1e\+23: phi_min is computed for lambda - 1/tanh\(1\) <= 1e\+22"):
-        C.phi_min(1e23)
+        M.phi_min(1e23)
     with mp.workdps(50):
         assert phi_ref(7.35e-13, 1e23) < -0.5          # the true minimum is negative there
     cert = C.certify_phi(1e23)
@@ -389,7 +392,7 @@ def test_near0_bound_premise_needs_a_positive_eps():
 def test_bracket_to_dict_is_every_field():
     """Bracket.to_dict (public, for JSON) holds every field with its value (against dataclasses.asdict)."""
     import dataclasses
-    b = C.Bracket(lo=8.1, hi=8.2, inside="lo", lam_star="8.13", counterexample_x=0.4, phi_upper=-1e-3,
+    b = PB.Bracket(lo=8.1, hi=8.2, inside="lo", lam_star="8.13", counterexample_x=0.4, phi_upper=-1e-3,
                   rel_width=1e-6, certificate_seconds=0.5, exact="hi end")
     assert b.to_dict() == dataclasses.asdict(b) and list(b.to_dict()) == [f.name for f in dataclasses.fields(b)]
     assert tuple(b) == (8.1, 8.2)

@@ -66,7 +66,7 @@ class AuditContext:
 
     ``lam``       the lambda of the phi certificate (``--lambda``), used in Lemma 2.3 b);
     ``phi_cert``  a :class:`fxtsym.verify.certificate.PhiCertificate` for ``lam`` (computed if None);
-    ``design``    :func:`fxtsym.verify.certificate.admissible_design_range` (computed if None);
+    ``design``    :func:`fxtsym.verify.positivity_brackets.admissible_design_range` (computed if None);
     ``examples``  numeric examples for the settling-time evidence: a dict with optional keys
                   ``position`` (list of dicts k_s, delta_s, lambda_s, axis) and ``attitude``
                   (list of dicts k, delta, lambda, axis), taken from the scenario by
@@ -89,7 +89,7 @@ class AuditContext:
 
     def design_range(self):
         if self.design is None:
-            from ..certificate import admissible_design_range
+            from ..positivity_brackets import admissible_design_range
             self.design = admissible_design_range(6)
         return self.design
 

@@ -432,7 +432,8 @@ def check_lemma23(ctx):
                          f"phi is finite and continuous on R (it is what fxtsym.core.scalar.phi evaluates)")}
     cert = ctx.certificate()
     dr = ctx.design_range()
-    from ..certificate import certify_phi, check_certificate, positivity_range
+    from ..certificate import certify_phi, check_certificate
+    from ..positivity_brackets import positivity_range
     lo_b, hi_b = ctx.once("positivity_range", lambda: positivity_range(6))
     c3 = cert if float(cert.lam) == 3.0 else ctx.once("cert3", lambda: certify_phi(3.0))
     c9 = ctx.once("cert9", lambda: certify_phi(9.0, with_min=False))
