@@ -76,7 +76,7 @@ from ..quadrotor.desired import desired_attitude
 from ..quadrotor.rules import P as _P, Rule as _Rule
 
 __all__ = ["VARIANT", "LAYOUT", "ENVELOPE", "UNITS", "PARAM_RULES", "layout", "layout_for", "variant_of", "build_step",
-           "build_reset", "build_mix", "default_params", "params_vector"]
+           "build_reset", "build_mix", "build_mix_direct", "default_params", "params_vector"]
 
 VARIANT = "geometric"
 
@@ -134,12 +134,14 @@ FORCE_MIN = 1e-6
 E3 = ca.DM([0, 0, 1])
 
 
-def layout(rotors: bool = False) -> dict:
-    """The vector layout, with the rotor fields of :mod:`fxtsym.quadrotor.controller` when ``rotors``."""
+def layout(rotors: bool | int = False) -> dict:
+    """The vector layout, with the rotor fields of :mod:`fxtsym.quadrotor.controller` when ``rotors`` (True: four
+    rotors, or their number)."""
     out = {k: list(v) for k, v in LAYOUT.items()}
     if rotors:
-        out["params"] += list(_qc.ROTOR_PARAMS)
-        out["rotor_command"] = list(_qc.ROTOR_COMMAND)
+        full = _qc.layout("paper", rotors)
+        out["params"] += full["params"][len(_qc.LAYOUT["params"]):]
+        out["rotor_command"] = full["rotor_command"]
     return out
 
 
@@ -148,7 +150,8 @@ def variant_of(scenario) -> str:
 
 
 def layout_for(scenario) -> dict:
-    return layout(getattr(getattr(scenario, "vehicle", None), "rotors", None) is not None)
+    r = getattr(getattr(scenario, "vehicle", None), "rotors", None)
+    return layout(False if r is None else len(r.spin))
 
 
 def _clamp(v, name):
@@ -269,6 +272,11 @@ def build_reset(scenario=None, precision: str = "double") -> ca.Function:
 def build_mix(scenario, precision: str = "double") -> ca.Function | None:
     """The shared mixer (:func:`fxtsym.quadrotor.controller.build_mix`) on this layout (None without rotors)."""
     return _qc.build_mix(scenario, precision, lay=layout_for(scenario))
+
+
+def build_mix_direct(scenario, precision: str = "double") -> ca.Function | None:
+    """The shared mixer's feasible case (:func:`fxtsym.quadrotor.controller.build_mix_direct`) on this layout."""
+    return _qc.build_mix_direct(scenario, precision, lay=layout_for(scenario))
 
 
 def default_params(scenario) -> dict:

@@ -5,7 +5,7 @@ thrust and the desired rate omega_d, switch at the control rate; tau and h grow 
 large errors; the torque it asks for exceeds what four rotors can give by two orders of magnitude.
 This module defines what replaces what.  Each deviation is configurable in the scenario
 (``[practical]``) and is the identity wherever its limit is not active, so that inside that region
-the law is exactly the paper's:
+the law is exactly the paper's (P10 adds a term, off by default):
 
 =====  =======================================================  ===============================================
  id    deviation                                                where it is the paper's law exactly
@@ -34,7 +34,20 @@ the law is exactly the paper's:
        region ``attitude_s_linear``, margin ``..._margin``):
        the reaching torque K0 tau(.) stays near the rotors'
        authority instead of growing like |s_omega|^2.7
+ P10   u0 -> u0 - xi: integral action on the sliding variable    ``integral_gain`` = 0 (the default: xi stays 0);
+       s of (14), xi' = k_I^2 clamp(s, -s_cap, s_cap), |xi_i|     otherwise the paper's law (with P1-P9) plus
+       <= ``integral_limit`` (anti-windup: the state is clamped,  that term, everywhere
+       and s only as far as P3's cap); k_I = ``integral_gain``
 =====  =======================================================  ===============================================
+
+Why (P10): the law has no integral action, so a constant disturbance the switching term rejects only
+inside its boundary layer (P1), or a controller mass off from the plant's (the thrust m_c (u0 . z_b)
+gives the acceleration (m_c/m) u0), leaves a steady error: inside the layer s' = -a s + d for a
+residual constant acceleration d, and s settles at d/a, e_p at about tau^-1(d/(a beta)).  With
+xi' = k_I^2 s and u0 - xi the loop on s is s'' + a s' + k_I^2 s = 0 (a PI on s; natural frequency
+k_I, stable for every k_I > 0), so s -> 0, e_p -> 0 and xi -> d: a -30% mass error needs
+xi_z = g (1/0.7 - 1) = 4.2 m/s^2, which sets the size of ``integral_limit`` with the wind's.  The
+integral state starts at 0 at reset.
 
 Why (P5, P6): (39) rotates the desired thrust direction by the attitude error, so after a large
 tilt the desired attitude turns away from upright instead of back to it; m |u| pushes with full
@@ -51,10 +64,9 @@ from ..core import scalar as S
 from ..core.general import Shaping
 from ..core.limits import boundary_layer, clip_norm, soft_saturation, soft_saturation_vec
 from .mixer import prioritized_mix
-from .rotors import N_ROTORS
 
 __all__ = ["position_shaping", "limit_acceleration", "collective_range", "attitude_surface", "attitude_reach",
-           "feasible_wrench",
+           "feasible_wrench", "integral_term", "integral_step", "STATE",
            "PARAMS", "UNITS"]
 
 #: the practical variant's parameters (LAYOUT order; appended to the paper's) with their units
@@ -62,8 +74,12 @@ PARAMS = (
     ("position_boundary", 1), ("error_linear", 1), ("error_margin", 1), ("s_cap", 1),
     ("thrust_headroom", 1), ("max_tilt", 1), ("attitude_rate_linear", 1), ("attitude_rate_margin", 1),
     ("use_eq39", 1), ("thrust_norm", 1), ("attitude_s_linear", 1), ("attitude_s_margin", 1),
+    ("integral_gain", 1), ("integral_limit", 1),
 )
+#: the practical variant's state (LAYOUT order; appended to the paper's)
+STATE = (("integral", 3),)
 UNITS = {
+    "integral": "m/s^2, the integral action's acceleration xi (P10), subtracted from u0",
     "position_boundary": "m/s, boundary layer of sign(s) in (20) (P1)",
     "error_linear": "m, |e_p,i| up to which (14), (20) use e_p unchanged (P2)",
     "error_margin": "m, smooth saturation margin beyond error_linear (P2)",
@@ -76,6 +92,8 @@ UNITS = {
     "thrust_norm": "1: thrust m |u| as (38); 0: m (u0 . z_b) (P6)",
     "attitude_s_linear": "rad/s, |s_omega,i| up to which tau0 of (52) is unchanged (P9)",
     "attitude_s_margin": "rad/s, smooth saturation margin of s_omega in (52) (P9)",
+    "integral_gain": "1/s, rate of the integral of the position error's surface (P10; 0: off)",
+    "integral_limit": "m/s^2, bound of the integral's acceleration contribution (P10, anti-windup)",
 }
 
 
@@ -94,10 +112,17 @@ def position_shaping(P, B) -> Shaping:
 
 def collective_range(P):
     """(T_lo, T_hi): the collective thrust range (N) the position loop may ask for (P4):
-    n (f_min + h (f_max - f_min)) .. n (f_max - h (f_max - f_min)), h = thrust_headroom."""
+    max_i (f_min + h (f_max - f_min))/b_i .. min_i (f_max - h (f_max - f_min))/b_i, h = thrust_headroom and
+    b = B e_1 the rotor thrusts of a unit collective thrust (:mod:`.mixer`); for the '+' and 'x' layouts
+    (b_i = 1/n) n (f_min + h ..) .. n (f_max - h ..)."""
     room = P["rotor_thrust_max"] - P["rotor_thrust_min"]
     h = P["thrust_headroom"] * room
-    return N_ROTORS * (P["rotor_thrust_min"] + h), N_ROTORS * (P["rotor_thrust_max"] - h)
+    n = P["rotor_x"].numel()
+    b = [ca.fmax(P["rotor_pinv"][i], 1e-12) for i in range(n)]
+    lo, hi = (P["rotor_thrust_min"] + h) / b[0], (P["rotor_thrust_max"] - h) / b[0]
+    for i in range(1, n):
+        lo, hi = ca.fmax(lo, (P["rotor_thrust_min"] + h) / b[i]), ca.fmin(hi, (P["rotor_thrust_max"] - h) / b[i])
+    return lo, hi
 
 
 def limit_acceleration(u0, P):
@@ -121,6 +146,21 @@ def thrust_command(u, u0, R_b, P):
     return ca.if_else(P["thrust_norm"] > 0.5, P["mass"] * ca.norm_2(u), projected)
 
 
+def integral_term(xi, P):
+    """P10: the integral's acceleration contribution (m/s^2), the state xi clamped to +-integral_limit (it is
+    subtracted from u0 before P4)."""
+    lim = P["integral_limit"]
+    return ca.fmin(ca.fmax(xi, -lim), lim)
+
+
+def integral_step(xi, s, dt, P):
+    """P10: xi after one step of xi' = k_I^2 clamp(s, -s_cap, s_cap) (forward Euler), clamped to +-integral_limit;
+    k_I = ``integral_gain`` (0: xi stays 0), s_cap of P3."""
+    k, cap = P["integral_gain"], P["s_cap"]
+    rate = k * k * ca.fmin(ca.fmax(s, -cap), cap)
+    return integral_term(integral_term(xi, P) + dt * rate, P)
+
+
 def attitude_surface(P):
     """P7: eps -> sigma(eps), the C^1 saturation of the length of k_eps eps; sigma = k_eps eps inside."""
     def sigma(eps):
@@ -137,8 +177,8 @@ def attitude_reach(P):
 
 def feasible_wrench(thrust, torque, P):
     """P8: the wrench the rotors realise for the command, by the mixer's priority (:func:`.mixer.prioritized_mix`)."""
-    m = prioritized_mix(thrust, torque, P["rotor_x"], P["rotor_y"], P["rotor_yaw"], P["rotor_thrust_min"],
-                        P["rotor_thrust_max"], P["rotor_k_f"])
+    m = prioritized_mix(thrust, torque, P["rotor_x"], P["rotor_y"], P["rotor_yaw"], P["rotor_pinv"],
+                        P["rotor_thrust_min"], P["rotor_thrust_max"], P["rotor_k_f"])
     w = m["wrench"]
     return w[0], w[1:4]
 

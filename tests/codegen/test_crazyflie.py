@@ -92,11 +92,11 @@ def test_param_and_log_entries_cover_the_manifest(app):
     man = json.loads((app / "manifest.json").read_text())
     lay, t = man["layout"], man["target"]
     params = [e for e in t["param"]]
-    assert len(params) == sum(f["size"] for f in lay["params"]) == 58
+    assert len(params) == sum(f["size"] for f in lay["params"])
     assert [(e["member"], e["element"]) for e in params] == [
         (f"params.{f['name']}", i) for f in lay["params"] for i in range(f["size"])]
     cmd = [e for e in t["log"] if e["group"] == "fxt"]
-    assert len(cmd) == sum(f["size"] for f in lay["command"]) == 33
+    assert len(cmd) == sum(f["size"] for f in lay["command"])
     assert [(e["member"], e["element"]) for e in cmd] == [
         (f"command.{f['name']}", i) for f in lay["command"] for i in range(f["size"])]
     c = (app / "src" / "fxt_crazyflie.c").read_text()
@@ -184,8 +184,10 @@ def test_app_compiles_with_the_firmware_flags(app, tmp_path):
         assert "__aeabi_d" not in dis and ".f64" not in dis, f"double-precision code in {obj.name}"
     glue = sizes["fxt_crazyflie.o"]
     bss = sum(v for k, v in glue.items() if k.startswith(".bss"))
-    # the app's one struct: the controller's params, state, setpoint, measurement, two commands and the glue's
-    assert 4 * (58 + 23 + 58 + 1 + 11 + 13 + 2 * 33) <= bss <= 2048, glue
+    # the app's one struct: the controller's params, state (with its record of the params), setpoint,
+    # measurement, two commands and the glue's own members
+    n = {k: sum(f["size"] for f in v) for k, v in json.loads((app / "manifest.json").read_text())["layout"].items()}
+    assert 4 * (2 * n["params"] + n["state"] + n["setpoint"] + n["meas"] + 2 * n["command"]) <= bss <= 2048, glue
     text = {n: sum(v for k, v in s.items() if k.startswith(".text")) for n, s in sizes.items()}
     print(f"\n.text per object {text}; .bss of the glue {bss} B")
     # the glue's text is small next to the controller's
@@ -534,7 +536,9 @@ def test_vehicle_file_is_the_scenarios_airframe_and_the_firmwares_motor_order():
     veh = tomllib.loads((ROOT / "fxtsym/vehicles/crazyflie21.toml").read_text())
     scn = tomllib.loads(SCENARIO.read_text())
     assert veh["name"] == "crazyflie21" and "crazyflie-firmware" in veh["source"]
-    assert veh["vehicle"] == scn["vehicle"]
+    from fxtsym.scenarios.vehicles import load_vehicle_file
+    assert load_vehicle_file("crazyflie21").vehicle == scenarios.load(SCENARIO).vehicle
+    assert veh["vehicle"]["mass"] == scn["vehicle"]["mass"] == 0.029
     r = scenarios.load(SCENARIO).vehicle.rotors
     rx, ry = rotor_positions(r.layout, r.arm)
     A = allocation_numeric(rx, ry, [s * r.c_tau_f for s in r.spin])
@@ -615,3 +619,15 @@ def test_every_finite_input_gives_finite_outputs_with_sanitizers(app, tmp_path):
     res = subprocess.run([str(exe), str(f)], capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-3000:]
     _check_fuzz_output([ln for ln in res.stdout.splitlines() if ln.strip()], n)
+
+
+def test_shipped_scenario_is_fxtsym_designs_for_the_vehicle_file(tmp_path):
+    """fxtsym/scenarios/crazyflie21_practical.toml is what `fxtsym design` writes for
+    fxtsym/vehicles/crazyflie21.toml (with the command its header names), below its own header."""
+    out = tmp_path / "designed.toml"
+    rc = cli_main(["design", "--vehicle", "crazyflie21", "--model-error", "mass=0.2", "--name",
+                   "crazyflie21_practical", "--out", str(out)])
+    assert rc == 0
+    shipped = SCENARIO.read_text()
+    assert "--vehicle crazyflie21 --model-error mass=0.2 --name crazyflie21_practical" in shipped
+    assert shipped[shipped.index("# written by fxtsym design"):] == out.read_text()
