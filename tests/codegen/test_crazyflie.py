@@ -631,3 +631,20 @@ def test_shipped_scenario_is_fxtsym_designs_for_the_vehicle_file(tmp_path):
     shipped = SCENARIO.read_text()
     assert "--vehicle crazyflie21 --model-error mass=0.2 --name crazyflie21_practical" in shipped
     assert shipped[shipped.index("# written by fxtsym design"):] == out.read_text()
+
+
+def test_rotor_drag_needs_k_f_only_when_nonzero():
+    """No rotor drag (k_d = k_z = 0, as fxtsym design writes it) needs no k_f; a drag does."""
+    import copy
+    import tomllib
+    from fxtsym.core.errors import ScenarioError
+    from fxtsym.scenarios.vehicles import vehicle_from_dict
+    data = tomllib.loads((ROOT / "fxtsym/vehicles/crazyflie21.toml").read_text())
+    zero = copy.deepcopy(data)
+    zero["vehicle"]["rotors"].update(k_d=0.0, k_z=0.0)
+    assert vehicle_from_dict(zero).vehicle.rotors.k_d == 0.0
+    for key in ("k_d", "k_z"):
+        drag = copy.deepcopy(data)
+        drag["vehicle"]["rotors"].update({"k_d": 0.0, "k_z": 0.0, key: 1e-7})
+        with pytest.raises(ScenarioError, match=rf"vehicle.rotors.{key}.*needs k_f"):
+            vehicle_from_dict(drag)
