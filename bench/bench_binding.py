@@ -13,7 +13,7 @@ C's nanoseconds per step, measured in the same run.
     - structs: ``ctl.step(ctl.setpoint, ctl.meas, dt)`` with the inputs already in the structs (the call alone);
     - arrays:  ``ctl.meas.array[:] = y[k]; ctl.setpoint.array[:] = r[k]; ctl.step(...)`` (a simulator's loop);
     - vectors: ``ctl.step(r[k], y[k], dt)`` (flat NumPy rows, copied by the binding).
-Target (issue 10): one step from Python <= 5 us on the host, the "arrays" way.  Prints the figures; the exit
+Target: one step from Python <= 5 us on the host, the "arrays" way.  Prints the figures; the exit
 status is 0 even when the target is missed (the report says so).
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Campaign throughput (issue 11): 200 ten-second flights of the paper scenario, 1 kHz control, 10 kHz RK4.
+"""Campaign throughput: 200 ten-second flights of the paper scenario, 1 kHz control, 10 kHz RK4.
 
     .venv/bin/python bench/bench_campaign.py [--flights N] [--workers N]
 
@@ -12,7 +12,7 @@ position error drawn log-uniformly in [1 mm, 10 cm], random directions; every fl
    Target: <= 10 s wall on this 2-core machine.
 2. The per-flight public API, one flight after another in this process: ``scenarios.replace`` ->
    ``sim.engine.simulate(backend="c")`` -> ``sim.metrics.metrics``, as of now (the C loop's library
-   reused within the process), and as before issue 11 (the library's sources generated again at each
+   reused within the process), and as before the library was reused (its sources generated again at each
    call: :func:`fxtsym.sim.cbackend.clear_library_cache` before each, measured on a tenth of the
    flights and scaled).
 3. The report of the campaign (a rerun into the same folder: nothing left to fly).
@@ -118,7 +118,7 @@ def main(argv=None):
     print(f"  public API per flight, code generation per call: {old_scaled:6.2f} s (measured on {k} flights, scaled; "
           f"{old_s / k * 1e3:.0f} ms per flight)")
     print(f"  ratio public API (now) / campaign              : {pub_s / wall:5.2f}x")
-    print(f"  ratio public API (before issue 11) / campaign  : {old_scaled / wall:5.2f}x")
+    print(f"  ratio public API (library not reused) / campaign  : {old_scaled / wall:5.2f}x")
     print(f"  campaign rows equal the public API's metrics   : {same}")
     t1 = np.array([m["t_track_1cm"] if m["t_track_1cm"] is not None else np.nan for m in pub])
     print(f"  (flights: {sum(not m['diverged'] for m in pub)}/{n} without divergence, t_track_1cm median "

@@ -1,6 +1,6 @@
 """Memory of a long flight: peak RSS of ``fxtsym simulate --duration 3600`` at the default log rate.
 
-Target (issue 12): <= 500 MB peak RSS, memory independent of the duration (fxtsym 0.1.0 needed
+Target: <= 500 MB peak RSS, memory independent of the duration (fxtsym 0.1.0 needed
 7.5 GB: the whole trajectory was kept and written as CSV and NPZ).  Each run is a child process
 (``resource.getrusage(RUSAGE_SELF).ru_maxrss`` measured inside it, at its end); a 10 s flight is
 measured in the same run as the baseline, so the difference is what the duration costs.

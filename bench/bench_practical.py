@@ -1,4 +1,4 @@
-"""The flight-ready variant's targets (issue 9), measured; the paper's law on the same airframe beside each figure.
+"""The flight-ready variant's targets, measured; the paper's law on the same airframe beside each figure.
 
     .venv/bin/python bench/bench_practical.py [--out DIR] [--quick]
 

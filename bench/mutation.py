@@ -139,8 +139,8 @@ EQUIVALENT_FUNCTIONS: dict[tuple[str, str], str] = {
     ("fxtsym/core/scalar.py", "SympyBackend.tanhc"): "never called (tau/x uses tanhc_pow); dead code",
     ("fxtsym/core/scalar.py", "SympyBackend.sech2"): "never called (the SymPy ysech2 writes y/cosh(y)^2 itself); dead code",
 }
-_LEAD = ("the flight-ready variant and the airframe with rotors (issue 9, a named deviation from the paper): not among "
-         "the paper's laws issue 13 scores; tested in tests/quadrotor/test_practical.py, test_mixer.py, "
+_LEAD = ("the flight-ready variant and the airframe with rotors (a named deviation from the paper): not among "
+         "the paper's laws this sample scores; tested in tests/quadrotor/test_practical.py, test_mixer.py, "
          "tests/codegen/test_codegen_practical.py and bench/bench_practical.py")
 #: (module, where, regex, reason): mutants not scored here.  where = "line": the removed line matches (a line
 #: only the practical variant or an airframe with rotors executes); "change": the changed text (widened to

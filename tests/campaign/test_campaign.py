@@ -1,4 +1,4 @@
-"""``fxtsym campaign`` on a real Dask LocalCluster (issue 11; no mock).
+"""``fxtsym campaign`` on a real Dask LocalCluster (no mock).
 
 A reduced spec (14 samples x the three variants on the paper's vehicle with rotors, 3.5 s flights) is
 flown once through the command line (module fixture) and then:

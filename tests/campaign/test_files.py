@@ -1,4 +1,4 @@
-"""The files of a campaign (issue 11): each variant's scenario, and the crash-safe rows.
+"""The files of a campaign: each variant's scenario, and the crash-safe rows.
 
 * the TOML writer round-trips every shipped scenario (tomllib reads back the same data);
 * a variant's scenario is the base scenario with only ``[controller]``, the name, the duration and the

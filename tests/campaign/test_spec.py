@@ -1,4 +1,4 @@
-"""The campaign spec and its samples (issue 11): validation like a scenario's, and samples that depend on
+"""The campaign spec and its samples: validation like a scenario's, and samples that depend on
 (seed, index) only.
 
 * every malformed spec is one :class:`SpecError` naming the file, the key and the rule;

@@ -1,4 +1,4 @@
-"""Ctrl-C keeps finished work (issue 12): SIGINT sent by PID to a child process running simulate or verify.
+"""Ctrl-C keeps finished work: SIGINT sent by PID to a child process running simulate or verify.
 
 The command stops at its next safe point, writes what is finished (metrics.json / report.json
 marked partial, complete files only), says so in one line and exits with 130, without a traceback.

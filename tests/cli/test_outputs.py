@@ -1,4 +1,4 @@
-"""One rule for the output folder of every command (issue 12, "Data lost or overwritten").
+"""One rule for the output folder of every command.
 
 A folder holding files the command did not write is refused (exit 2, one line, nothing
 written) unless --force; a folder holding a generate manifest is written by generate only;

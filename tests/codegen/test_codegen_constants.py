@@ -1,4 +1,4 @@
-"""The step's constants of the parameters and dt (issue 14): cached in the state, recomputed when stale.
+"""The step's constants of the parameters and dt: cached in the state, recomputed when stale.
 
 The C library computes 1 - exp(-omega_d_dot_cutoff dt) and exp(-gamma dt) only when the state's
 ``cache_key`` differs from (dt, omega_d_dot_cutoff, gamma); the step must stay the same function of

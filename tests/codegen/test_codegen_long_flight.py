@@ -1,4 +1,4 @@
-"""Float C, long flights (issue 12): one hour at 1 kHz of the paper's step, float against double.
+"""Float C, long flights: one hour at 1 kHz of the paper's step, float against double.
 
 codegen/drivers/fxt_flight.c flies the generated controller in closed loop around a double-precision
 vehicle model for 3.6e6 control periods and prints the controller state at ten checkpoints.  Before

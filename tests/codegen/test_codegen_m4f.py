@@ -130,7 +130,7 @@ def test_bench_script_runs(gen_dir, tmp_path):  # noqa: F811
         b = fig["baseline"]
         assert b["m4f_instructions"] > 1000 and b["host_float_ns"] > 0 and b["calls"]["expf"] >= 1
     assert "ns" in res.stdout and ("all targets met" in res.stdout or "MISSED" in res.stdout)
-    # issue 9: the practical variant's step + mixer, and the geometric baseline's, measured beside it
+    # the practical variant's step + mixer, and the geometric baseline's, measured beside it
     var = fig["variants"]
     for name in ("practical", "geometric"):
         assert var[name]["m4f_instructions"] > 1000 and 0 < var[name]["m4f_stack_bytes"] < 8192, name

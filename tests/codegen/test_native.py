@@ -1,4 +1,4 @@
-"""The native-library cache never loads a file another user could have written (issue 12, security).
+"""The native-library cache never loads a file another user could have written.
 
 An attacker's library is planted the way an attacker would: in the predictable /tmp folder the
 c backend used before, as a tampered file in the cache, behind a folder of the wrong mode or

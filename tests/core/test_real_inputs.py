@@ -1,4 +1,4 @@
-"""The public functions accept real numbers only, and say so (issue 12, "Wrong verdicts").
+"""The public functions accept real numbers only, and say so.
 
 fxtsym 0.1.0 returned tau(0.5) for 0.5+2j (with only a ComplexWarning), read dates as days since
 1970 and took lam=True as 1.0."""

@@ -1,4 +1,4 @@
-"""Hostile scenario files (issue 12): every value the loader accepts is one generate, verify and
+"""Hostile scenario files: every value the loader accepts is one generate, verify and
 simulate can use; everything else is a ScenarioError naming the file, the key and the rule, raised
 quickly (no expression that never finishes, no file that never ends, no recursion overflow)."""
 import os

@@ -1,4 +1,4 @@
-"""Issue 11: one compiled loop reused across flights, and the disturbance scale given at run time.
+"""One compiled loop reused across flights, and the disturbance scale given at run time.
 
 * the C loop's library is generated once per process for a scenario's plant values: flights that
   differ in their initial state, noise, parameters or disturbance scale do not generate code again,

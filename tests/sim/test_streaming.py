@@ -1,4 +1,4 @@
-"""Streaming (issue 12, "Memory and time without bound"): the metrics computed on the fly from every
+"""Streaming: the metrics computed on the fly from every
 period equal the full-array formulas, the trajectory on disk is the decimated run, memory does
 not grow with the duration, and an oversized output is refused up front with the estimate."""
 import json

@@ -1,4 +1,4 @@
-"""Wrong verdicts (issue 12): a proved claim is the output of the interval computation, never a formatted float.
+"""Wrong verdicts: a proved claim is the output of the interval computation, never a formatted float.
 
 Across the whole lambda range, extremes included, every certificate's claim is re-verified by
 check_certificate, and every number the claim states is checked against 50-digit mpmath
