@@ -648,3 +648,10 @@ def test_rotor_drag_needs_k_f_only_when_nonzero():
         drag["vehicle"]["rotors"].update({"k_d": 0.0, "k_z": 0.0, key: 1e-7})
         with pytest.raises(ScenarioError, match=rf"vehicle.rotors.{key}.*needs k_f"):
             vehicle_from_dict(drag)
+
+
+def test_the_app_needs_an_output_folder(capsys):
+    rc = cli_main(["generate", "--target", "crazyflie"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and err == ("fxtsym generate: error: --target crazyflie needs --out DIR; rule: the repository's "
+                               "generated/ holds the library")
