@@ -306,6 +306,12 @@ def _run(elf, lines, work):
     return out
 
 
+def _param_order(elf, work) -> list:
+    """The PARAM entries as the app's table lists them (the index record 3 takes)."""
+    out = _run(elf, ["0", "2"], work)
+    return [tok.split("=")[0] for tok in out[1].split()[1:]]
+
+
 @pytest.mark.qemu
 def test_params_read_back_the_scenario_defaults(cf_elf, lib, tmp_path):
     out = _run(cf_elf, ["0", "2"], tmp_path)
@@ -422,7 +428,9 @@ def test_error_policy_holds_then_falls_back_until_position_mode_is_entered_again
     """mass := NaN makes the step fail (FXT_ERR_NONFINITE): the last good command is held for holdTicks
     control ticks, then the PID controller flies, also after mass is restored, until re-entry."""
     man = json.loads((app / "manifest.json").read_text())
-    order = ["fxtApp.holdTicks", "fxtApp.maxLead"] + [f"fxt.{e['name']}" for e in man["target"]["param"]]
+    order = _param_order(cf_elf, tmp_path / "order")
+    assert sorted(order) == sorted(["fxtApp.holdTicks", "fxtApp.maxLead"] +
+                                   [f"fxt.{e['name']}" for e in man["target"]["param"]])
     i_hold, i_mass = order.index("fxtApp.holdTicks"), order.index("fxt.mass")
     mass = man["default_params"]["mass"][0]
     veh = _vehicle(Rotation.from_euler("z", 30, degrees=True), p=(0, 0, 0.5), v=(0, 0, 0), acc_g=(0, 0, 0),
@@ -490,9 +498,8 @@ def test_yaw_angle_unwrapped_and_yaw_rate_integrated_stay_bounded(cf_elf, tmp_pa
 
 
 @pytest.mark.qemu
-def test_default_policy_falls_back_at_once(cf_elf, app, tmp_path):
-    man = json.loads((app / "manifest.json").read_text())
-    i_mass = 2 + [e["name"] for e in man["target"]["param"]].index("mass")
+def test_default_policy_falls_back_at_once(cf_elf, tmp_path):
+    i_mass = _param_order(cf_elf, tmp_path / "order").index("fxt.mass")
     veh = _vehicle(Rotation.identity(), p=(0, 0, 0.5), v=(0, 0, 0), acc_g=(0, 0, 0), gyro_dps=(0, 0, 0))
     sp = _setpoint((ABS, ABS, ABS, 0, 0, ABS), pos=(0, 0, 0.5))
     lines = ["0", _tick_record(0, veh, sp), f"3 {i_mass:x} {_hex(-1.0)}", _tick_record(2, veh, sp)]
@@ -655,3 +662,29 @@ def test_the_app_needs_an_output_folder(capsys):
     err = capsys.readouterr().err.strip()
     assert rc == 2 and err == ("fxtsym generate: error: --target crazyflie needs --out DIR; rule: the repository's "
                                "generated/ holds the library")
+
+
+@pytest.mark.qemu
+def test_a_transient_nan_is_held_over_and_does_not_poison_the_integrators(cf_elf, tmp_path):
+    """holdTicks = 3: a tick whose velocity x and yaw rate are NaN is refused by the step (FXT_ERR_NONFINITE)
+    and the last good command is held; on the next tick fxtsym flies again, the x integrator restarted at the
+    vehicle, y and z and the yaw integrated on as if the NaN tick had not been."""
+    i_hold = _param_order(cf_elf, tmp_path / "order").index("fxtApp.holdTicks")
+    yaw0 = 20.0
+    veh = _vehicle(Rotation.from_euler("z", yaw0, degrees=True), p=(0.1, 0.2, 0.5), v=(0, 0, 0), acc_g=(0, 0, 0),
+                   gyro_dps=(0, 0, 0))
+    v, rate = np.array([0.3, -0.2, 0.1]), 30.0
+    good = _setpoint((VEL, VEL, VEL, 0, 0, VEL), vel=tuple(v), yaw_rate=rate)
+    bad = _setpoint((VEL, VEL, VEL, 0, 0, VEL), vel=(float("nan"), v[1], v[2]), yaw_rate=float("nan"))
+    idle = _setpoint((DISABLE,) * 7)
+    lines = ["0", f"3 {i_hold:x} 3", _tick_record(0, veh, idle), _tick_record(0, veh, good),
+             _tick_record(2, veh, bad), _tick_record(4, veh, good)]
+    out = _run(cf_elf, lines, tmp_path)
+    t0, tb, t1 = (_parse_tick(out[k]) for k in (3, 4, 5))
+    assert [t["log"]["fxtApp.mode"] for t in (t0, tb, t1)] == [MODE_FXT, MODE_HOLD, MODE_FXT]
+    assert tb["log"]["fxtApp.status"] == 2 and tb["control"] == t0["control"]
+    p0 = np.array(veh["p"])
+    expect = np.array([p0[0] + v[0] * DT, p0[1] + 3 * v[1] * DT, p0[2] + 3 * v[2] * DT])
+    assert np.allclose(_log_member(t1["log"], "fxtIn", "p_d", 3), expect, rtol=0, atol=1e-6)
+    assert t1["log"]["fxtIn.psi_d"] == pytest.approx(np.deg2rad(yaw0) + 2 * np.deg2rad(rate) * DT, abs=1e-6)
+    assert t1["log"]["fxtApp.failures"] == 1
