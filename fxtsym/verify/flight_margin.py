@@ -58,6 +58,11 @@ GRID_POINTS = 25
 REL_TOL = 1e-3
 #: a warning also when the scenario's value is within this fraction of its margin
 WARN_FRACTION = 0.8
+#: what the prediction assumes: the linearisation's (:data:`.linearise.ASSUMPTIONS`) and the limit-cycle estimate's
+PREDICTION_ASSUMPTIONS = ASSUMPTIONS + (
+    "limit-cycle threshold: the describing function of P9's saturation alone, acting on K0 (the other saturations "
+    "are held linear); an estimate, not a bound on the region of attraction",
+)
 #: the smallest factor of K0 searched by :func:`reaching_gain_margin`
 GAIN_FLOOR = 1e-3
 
@@ -108,7 +113,7 @@ class FlightPrediction:
     largest_stable_lag: float
     lowest_stable_rate: float
     warnings: tuple
-    assumptions: tuple = ASSUMPTIONS
+    assumptions: tuple = PREDICTION_ASSUMPTIONS
     equilibrium_residual: float = 0.0
     reaching_gain_margin: float = math.nan
     limit_cycle_s_omega: float = math.nan
@@ -323,7 +328,7 @@ def report_section(scenario) -> dict:
     try:
         p = predict(scenario)
     except NotLinearisable as exc:
-        return {"applicable": False, "reason": str(exc), "warnings": [], "assumptions": list(ASSUMPTIONS)}
+        return {"applicable": False, "reason": str(exc), "warnings": [], "assumptions": list(PREDICTION_ASSUMPTIONS)}
     return {"applicable": True, **p.to_dict()}
 
 
