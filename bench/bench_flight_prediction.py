@@ -1,4 +1,4 @@
-"""Does ``fxtsym verify``'s flight prediction agree with flights?  (issue 18, deliverable 5)
+"""Does ``fxtsym verify``'s flight prediction agree with flights?
 
     nice -n 10 .venv/bin/python bench/bench_flight_prediction.py [--quick] [--out DIR]
 
