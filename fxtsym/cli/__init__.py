@@ -17,7 +17,7 @@ import importlib
 import sys
 
 #: subcommands, in the order of the pipeline
-SUBCOMMANDS = ("run", "generate", "verify", "simulate", "campaign")
+SUBCOMMANDS = ("design", "run", "generate", "verify", "simulate", "campaign")
 
 
 def _modules():
@@ -26,7 +26,7 @@ def _modules():
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .. import __version__
+    from ..core.version import __version__
     parser = argparse.ArgumentParser(
         prog="fxtsym",
         description="Fixed-time sliding-mode quadrotor control (the paper's laws) as checked "

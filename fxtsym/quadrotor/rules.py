@@ -40,7 +40,8 @@ What is checked (:func:`for_layout` picks the rules whose members a layout has):
   make every direction of thrust and torque, i.e. the 4 x n allocation A of :mod:`.rotors` has rank
   4, checked as A B = I for the parameter ``rotor_pinv`` = B (entry (j, k) within
   :data:`PINV_TOLERANCE` |a_j| |b_k|, squared; no B exists for a rank-deficient A),
-  B A symmetric (B is then the Moore-Penrose pseudo-inverse, the one the mixer is defined with), and
+  B A symmetric for n > 4 (B is then the Moore-Penrose pseudo-inverse, the one the mixer is defined with;
+  for n = 4, A B = I already makes B = A^-1), and
   A well conditioned: sqrt(sum_j |a_j|^2 |b_j|^2 / 4) <= :data:`GEOMETRY_MAX_CONDITION` (a_j the rows
   of A, b_j the columns of B: the Frobenius condition number of A with its rows normalised, over
   its minimum 4; invariant to the units of the rows; 1 when the rows are orthogonal, as for the '+'
@@ -357,7 +358,7 @@ def _rotor_rules(n: int) -> list:
            "norm for each wrench)")
     brow2 = [_sum([_pinv(i, j, n) * _pinv(i, j, n) for j in range(4)]) for i in range(n)]   # |B_i,:|^2
     acol2 = [_sum([A[j][i] * A[j][i] for j in range(4)]) for i in range(n)]               # |A_:,i|^2
-    for i in range(n):
+    for i in range(n if n > 4 else 0):          # n = 4: A is square and A B = I makes B = A^-1 (B A = I)
         for m in range(i + 1, n):
             d = _sum([_pinv(i, j, n) * A[j][m] for j in range(4)]) - _sum([_pinv(m, j, n) * A[j][i] for j in range(4)])
             out.append(Rule(f"rotor_pinv_sym_{i}_{m}", d * d <= tol2 * (brow2[i] * acol2[m] + brow2[m] * acol2[i]), sym,

@@ -262,9 +262,19 @@ def read_toml(file: Path, error=ScenarioError, what: str = "scenario") -> dict:
     finally:
         os.close(fd)
     try:
-        return tomllib.loads(raw.decode("utf-8"))
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise error(file, "-", "is not UTF-8 text") from None
+    return read_toml_text(text, file, error, what)
+
+
+def read_toml_text(text: str, file="<text>", error=ScenarioError, what: str = "scenario") -> dict:
+    """The table of TOML text (at most MAX_FILE_BYTES of UTF-8, valid TOML, not nested too deeply); otherwise
+    ``error(file, "-", rule)``."""
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_FILE_BYTES:
+        raise error(file, "-", f"is larger than {MAX_FILE_BYTES:,} bytes; rule: at most that")
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(file, "-", f"is not valid TOML: {exc}") from None
     except (RecursionError, MemoryError):
@@ -293,11 +303,7 @@ def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenari
     if not isinstance(name, str) or not name:
         raise r.err("name", f"must be a non-empty string, got {name!r}")
 
-    s = r.section("vehicle", ("mass", "inertia", "gravity"), optional=("rotors",))
-    vehicle = Vehicle(r.number(s, "vehicle", "mass"), _inertia(r, s), r.number(s, "vehicle", "gravity"))
-    if "rotors" in s:
-        vehicle = Vehicle(vehicle.mass, vehicle.inertia, vehicle.gravity, _rotors(r, s))
-    _check_vehicle(r, vehicle)
+    vehicle = _vehicle(r)
 
     s = r.section("position", ("lambda_x1", "lambda_s", "k_s1", "K_s", "beta_m", "beta_M", "lambda_beta", "law"))
     pos = PositionGains(
@@ -428,6 +434,17 @@ def _apply_rules(r: _Reader, rules, vals, variant: str):
                 stacklevel=4)
 
 
+def _vehicle(r: _Reader) -> Vehicle:
+    """``[vehicle]`` (and ``[vehicle.rotors]``), checked by the vehicle's parameter rules: of a scenario or a
+    vehicle file (:func:`fxtsym.scenarios.vehicles.load_vehicle`)."""
+    s = r.section("vehicle", ("mass", "inertia", "gravity"), optional=("rotors",))
+    vehicle = Vehicle(r.number(s, "vehicle", "mass"), _inertia(r, s), r.number(s, "vehicle", "gravity"))
+    if "rotors" in s:
+        vehicle = Vehicle(vehicle.mass, vehicle.inertia, vehicle.gravity, _rotors(r, s))
+    _check_vehicle(r, vehicle)
+    return vehicle
+
+
 def _check_vehicle(r: _Reader, vehicle: Vehicle):
     """The vehicle's parameter rules (inertia, rotors) as soon as it is read, then the inertia's range."""
     fields = [("mass", 1), ("gravity", 1), ("inertia", 9)]
@@ -516,8 +533,9 @@ def _rotors(r: _Reader, vehicle_sec) -> Rotors:
     else:
         raise r.err(f"{name}.thrust_max", "missing key (or give k_f and omega_max)")
     drag = {k: r.number(s, name, k, nonneg=True) for k in ("k_d", "k_z") if k in s}
-    if drag and k_f is None:
-        raise r.err(f"{name}.{next(iter(drag))}", "needs k_f (N/(rad/s)^2): rotor drag is per rad/s of rotor speed")
+    nonzero = [k for k, v in drag.items() if v != 0]      # no drag (0, as the writer writes it) needs no k_f
+    if nonzero and k_f is None:
+        raise r.err(f"{name}.{nonzero[0]}", "needs k_f (N/(rad/s)^2): rotor drag is per rad/s of rotor speed")
     # f_min < f_max, the hover thrusts and the geometry (rank, condition): the parameter rules (_check_vehicle)
     return Rotors(layout, arm, f_min, f_max, c_tau_f, tuple(int(x) for x in spin), tau_m, k_f, omega_max, positions,
                   **drag)

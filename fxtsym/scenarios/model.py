@@ -17,8 +17,7 @@ import sympy as sp
 __all__ = ["T", "Rotors", "Vehicle", "Controller", "Practical", "Geometric", "Noise", "Wind", "PositionGains", "AttitudeGains", "Differentiator", "Trajectory", "Disturbances",
            "Initial", "Simulation", "Scenario", "replace", "field_names"]
 
-#: the time symbol of scenario expressions
-T = sp.Symbol("t", real=True)
+from .expressions import T      # the time symbol of scenario expressions (defined with the expression language)
 
 
 @dataclass(frozen=True)
@@ -187,6 +186,12 @@ class Scenario:
     controller: Controller = Controller()
     practical: Practical | None = None
     geometric: Geometric | None = None
+
+    def to_toml(self, comments=None, header: str = "") -> str:
+        """The scenario as TOML text (:func:`fxtsym.scenarios.writer.to_toml`): comments[(section, key)] beside
+        each value; load(to_toml(s)) == s but for ``source``."""
+        from .writer import to_toml
+        return to_toml(self, comments, header)
 
     # -- derived signals (exact, SymPy) ------------------------------------------------
     def d2_accel(self):

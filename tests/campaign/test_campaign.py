@@ -1,4 +1,4 @@
-"""``fxtsym campaign`` on a real Dask LocalCluster (issue 11; no mock).
+"""``fxtsym campaign`` on a real Dask LocalCluster (no mock).
 
 A reduced spec (14 samples x the three variants on the paper's vehicle with rotors, 3.5 s flights) is
 flown once through the command line (module fixture) and then:
@@ -29,6 +29,8 @@ import numpy as np
 import pytest
 
 from conftest import REPO, require_campaign_extra, require_tool
+
+pytestmark = pytest.mark.dask            # every test here starts a Dask LocalCluster (the `make test-fast` tier leaves it out)
 
 CLI = [sys.executable, "-m", "fxtsym.cli"]
 

@@ -136,3 +136,18 @@ def test_integral_keys_default_to_off_and_are_checked():
         with pytest.raises(ScenarioError) as ei:
             _load(text)
         assert f"[{key}]" in str(ei.value) and rule in str(ei.value), str(ei.value)
+
+
+def test_the_writer_reads_back_positions_integral_and_names():
+    """Scenario.to_toml (the writer) of a hexacopter with P10 on, a RotorPy trajectory and wind by name and a
+    sim_rate: the text loads back to the same scenario."""
+    text = _with(_hexa(), [1, -1, 1, -1, 1, -1], "\nk_d = 1.19e-4")
+    text = text.replace('thrust = "projected"', 'thrust = "projected"\nintegral_gain = 2.0\nintegral_limit = 6.0')
+    a, b = text.index("p_d = ["), text.index("\n", text.index("psi_d ="))
+    text = text[:a] + 'rotorpy = "circle"\nradius = 1.0\nfreq = 0.2' + text[b:]
+    text = text.replace("control_rate = 500.0", "control_rate = 500.0\nsim_rate = 1000.0")
+    text += '\n[simulation.wind]\nrotorpy = "ConstantWind"\nwx = 4.0\ndrag = 0.5\n'
+    s = _load(text)
+    assert s.trajectory.rotorpy[0] == "circle" and s.simulation.wind.rotorpy[0] == "ConstantWind"
+    back = S.from_dict(tomllib.loads(s.to_toml()), "x.toml")
+    assert back == s
