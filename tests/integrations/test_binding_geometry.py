@@ -49,8 +49,10 @@ def _alloc(name):
     return np.vstack([np.ones(len(pos)), pos[:, 1], -pos[:, 0], 0.0244 * np.asarray(spin, float)])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("prec", ["double", "float"])
 def test_mixer_c_equals_the_casadi_function_on_both_paths(folder, prec):
+    """Slow: the module generates and compiles two airframes (about 30 s with the tests below)."""
     name, out = folder
     c = load(out, prec)
     n = len(AIRFRAMES[name][1])
@@ -79,8 +81,10 @@ def test_mixer_c_equals_the_casadi_function_on_both_paths(folder, prec):
     assert paths[0] > 50 and paths[1] > 50, paths
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("prec", ["double", "float"])
 def test_c_check_decides_as_the_rule_data_for_the_rotors(folder, prec):
+    """Slow: 1500 parameter vectors through the C check and the rule data, per airframe and precision."""
     name, out = folder
     c = load(out, prec)
     fields = list(c._layouts["params"].fields)
@@ -119,7 +123,9 @@ def test_c_check_decides_as_the_rule_data_for_the_rotors(folder, prec):
     assert names.index("rotor_pinv") > names.index("rotor_yaw")
 
 
+@pytest.mark.slow
 def test_a_geometry_edited_without_its_pseudo_inverse_is_refused(folder):
+    """Slow only through the module's generated airframes (shared with the tests above)."""
     name, out = folder
     c = load(out)
     try:

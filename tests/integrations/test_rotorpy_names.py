@@ -28,6 +28,8 @@ from fxtsym.integrations import rotorpy as RP  # noqa: E402
 from fxtsym.integrations.rotorpy_flight import ScenarioTrajectory, fly  # noqa: E402
 from fxtsym.sim.artifacts import load_artifacts  # noqa: E402
 
+pytestmark = pytest.mark.rotorpy            # RotorPy's classes, and flights in RotorPy
+
 TEXT = S.shipped("paper_vehicle_practical").read_text()
 A, B = TEXT.index("p_d = ["), TEXT.index("\n", TEXT.index("psi_d ="))
 

@@ -83,7 +83,9 @@ def flown(request, tmp_path_factory):
     return request.param, S.load(path), load_artifacts(tmp / "generated")
 
 
+@pytest.mark.slow
 def test_the_practical_variant_flies_it_with_rotors_and_lag(flown):
+    """Slow: per airframe a generation, a 10 s flight through the C and a 1 s flight through CasADi (about 25 s)."""
     name, scn, art = flown
     r = E.simulate(scn, art, backend="c")
     m = metrics(r)
