@@ -112,9 +112,10 @@ def run(args) -> int:
                         *[d.bandwidths.explain(loop) for loop in ("rate", "attitude", "position")],
                         f"the paper's gain conditions: {held} of {len(d.conditions)} held",
                         *[f"NOT HELD: {line}" for line in d.unmet],
+                        *d.prediction_lines,
                         "Each value's rule is beside it (fxtsym/design/rules.py); a deviation of the law is P1-P9."])
     write_owned_file(args.out, d.to_toml(header), "design", force=args.force)
-    for line in d.unmet:
+    for line in d.unmet + [x for x in d.prediction_lines if "warning" in x]:
         print(f"fxtsym design: warning: {line}", file=sys.stderr)
     s = d.scenario
     print(f"fxtsym design: wrote {args.out} ({name}): {d.bandwidths.explain('attitude')}; K0 {s.attitude.K0[0]:.4g}, "

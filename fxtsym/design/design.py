@@ -61,6 +61,22 @@ class Design:
     bandwidths: Bandwidths
     conditions: list = field(default_factory=list)
     requirements: Requirements = Requirements()
+    prediction: object = None
+
+    @property
+    def prediction_lines(self) -> list:
+        """The flight prediction of ``fxtsym verify`` (:mod:`fxtsym.verify.flight_margin`) in words ([] if not made)."""
+        p = self.prediction
+        if p is None:
+            return []
+        if isinstance(p, str):
+            return [f"flight prediction: not made ({p})"]
+        lag, rate = self.scenario.vehicle.rotors.time_constant, self.scenario.simulation.control_rate
+        return [f"flight prediction (linearised sampled loop about hover): {'stable' if p.stable else 'UNSTABLE'}, "
+                f"spectral radius {p.spectral_radius:.6f}; largest stable motor lag {1e3 * p.largest_stable_lag:.4g} ms "
+                f"(the vehicle's {1e3 * lag:g} ms), lowest stable control rate {p.lowest_stable_rate:.4g} Hz (designed "
+                f"{rate:g} Hz); reaching gain margin c* = {p.reaching_gain_margin:.3g}"] + [
+                f"flight prediction warning: {w}" for w in p.warnings]
 
     @property
     def unmet(self) -> list:
@@ -95,7 +111,7 @@ def _arm(vehicle) -> float:
 
 
 def design(vehicle, requirements: Requirements | None = None, variant: str = "practical", *,
-           name: str = "designed", strict: bool = False) -> Design:
+           name: str = "designed", strict: bool = False, predict: bool = True) -> Design:
     """Design the practical variant for ``vehicle`` (module docstring).
 
     Parameters
@@ -108,6 +124,10 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
         ``"practical"`` (the flight-ready variant; the only one designed).
     name : str
         The scenario's name.
+    predict : bool
+        Linearise the designed loop about hover (``fxtsym verify``'s flight prediction,
+        :func:`fxtsym.verify.flight_margin.predict`: zero-order hold, motor lag) and refuse a design it predicts
+        unstable; its margins are in ``Design.prediction``.
     strict : bool
         Refuse (DesignError) when a paper's gain condition does not hold for the result; otherwise such a
         condition is in ``Design.unmet`` (the fixed-time guarantee it gives does not apply: typically (8) on
@@ -258,7 +278,21 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
         if bad:
             a, c = bad[0]
             raise DesignError(_unmet_line(a, c))
-    return Design(scn, rules, bw, conds, req)
+    prediction = None
+    if predict:
+        from ..verify.flight_margin import NotLinearisable, predict as predict_flight
+        try:
+            prediction = predict_flight(scn)
+        except NotLinearisable as exc:
+            prediction = str(exc).splitlines()[0] if str(exc) else "not linearisable"
+        else:
+            if not prediction.stable:
+                raise DesignError(f"the designed loop is predicted unstable about hover (spectral radius "
+                                  f"{prediction.spectral_radius:.6f} >= 1): the requirement control rate "
+                                  f"{req.control_rate:g} Hz against the lowest stable {prediction.lowest_stable_rate:.4g} Hz, "
+                                  f"the motor lag {1e3 * ro.time_constant:g} ms against the largest stable "
+                                  f"{1e3 * prediction.largest_stable_lag:.4g} ms")
+    return Design(scn, rules, bw, conds, req, prediction)
 
 
 def _unmet_line(axis, c) -> str:

@@ -74,8 +74,11 @@ def test_rotorpy_vehicle_by_name(tmp_path, capsys):
     assert rc == 2 and "RotorPy has no vehicle 'nothing'" in err
 
 
+@pytest.mark.slow
 def test_shipped_designed_scenarios_equal_a_fresh_design(tmp_path, capsys):
-    """campaigns/designed/*.toml are `fxtsym design --vehicle P --out ...` with no hand edit (byte for byte)."""
+    """campaigns/designed/*.toml are `fxtsym design --vehicle P --out ...` with no hand edit (byte for byte).
+
+    Slow (about a minute): five designs, each with its flight prediction (a linearisation of the loop)."""
     from conftest import REPO
     shipped = sorted((REPO / "campaigns" / "designed").glob("*.toml"))
     assert {p.stem for p in shipped} >= {"paper_vehicle", "hummingbird", "crazyflie", "hexacopter", "stretched_x"}

@@ -20,7 +20,7 @@ from fxtsym.scenarios.vehicles import load_vehicle, preset_names
 def _design(preset, **req):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return design(load_vehicle(preset), Requirements(**req), name=f"{preset}_designed")
+        return design(load_vehicle(preset), Requirements(**req), name=f"{preset}_designed", predict=False)
 
 
 def _mu(lam):
@@ -114,3 +114,14 @@ def test_wind_on_rotor_drag_raises_K_s():
 def test_bad_requirements_are_named(bad):
     with pytest.raises(Exception, match="requirement " + next(iter(bad))):
         Requirements(**bad)
+
+
+def test_the_crazyflie_design_is_predicted_to_fly_with_its_lag():
+    """fxtsym verify's flight prediction of the designed loop (linearised about hover, ZOH, the 72 ms lag)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        d = design(load_vehicle("crazyflie"), name="cf")
+    p = d.prediction
+    assert p.stable and p.spectral_radius < 1
+    assert p.largest_stable_lag > 0.072 and p.lowest_stable_rate < 500.0
+    assert "largest stable motor lag" in d.prediction_lines[0]
