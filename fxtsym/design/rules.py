@@ -44,8 +44,8 @@ GAMMA_LAG_PHASE_DEG = 20.0
 TILT_MAX_DEG = 60.0
 #: the paper's exponent gains (they satisfy (7), (17), (22) with a margin; Lemma 2.3 b) up to 8.13)
 LAMBDA_OMEGA, LAMBDA_S, LAMBDA_X1, K_S1 = 3.0, 3.0, 3.0, 0.1
-#: integral action (P10): its rate over the surface pole; its bound over the mass error's acceleration
-INTEGRAL_RATIO, INTEGRAL_LIMIT_MARGIN = 0.3, 1.5
+#: integral action (P10): its pole over the surface pole; its bound over the mass error's acceleration
+INTEGRAL_RATIO, INTEGRAL_LIMIT_MARGIN = 1.0 / 3.0, 1.5
 
 
 def model_error_scale(error: float) -> float:
@@ -105,14 +105,15 @@ def boundary_layer(k_s: float, beta_M: float):
 
 
 def integral(beta_M: float, mass_error: float, force: float, g: float):
-    """P10 (xi' = k_I^2 clamp(s), u0 - xi): k_I = INTEGRAL_RATIO x the surface pole (1.0 1/s on the paper's vehicle
-    with its beta_M = 3: the value bench/bench_integral.py measures), slow beside the velocity loop's pole (3.85 x
-    the surface pole); integral_limit = INTEGRAL_LIMIT_MARGIN x (the mass error's acceleration at hover e g + the
-    force disturbance)."""
-    k = INTEGRAL_RATIO * beta_M / TANH1
+    """P10 (xi' = k_I^2 clamp(s), u0 - xi): inside the boundary layer s' = -w_vel s - (xi - d), so the integral
+    settles with the pole k_I^2/w_vel; k_I^2 = w_vel w_surf INTEGRAL_RATIO puts that pole at INTEGRAL_RATIO x
+    the surface pole w_surf = beta_M/tanh(1) (w_vel = VELOCITY_RATIO w_surf, the velocity loop's pole).
+    integral_limit = INTEGRAL_LIMIT_MARGIN x (the mass error's acceleration at hover e g + the force disturbance)."""
+    w_surf = beta_M / TANH1
+    k = w_surf * math.sqrt(VELOCITY_RATIO * INTEGRAL_RATIO)
     lim = INTEGRAL_LIMIT_MARGIN * (mass_error * g + force)
-    return k, lim, (f"P10: {INTEGRAL_RATIO:g} x the surface pole", f"P10: {INTEGRAL_LIMIT_MARGIN:g} x (mass error "
-                                                                    f"{mass_error:g} g + force {force:.3g}) m/s^2")
+    return k, lim, (f"P10: the integral's pole k_I^2/w_vel = {INTEGRAL_RATIO:.3g} x the surface pole {w_surf:.4g} rad/s",
+                    f"P10: {INTEGRAL_LIMIT_MARGIN:g} x (mass error {mass_error:g} g + force {force:.3g}) m/s^2")
 
 
 def max_tilt(vehicle, h: float):

@@ -61,6 +61,7 @@ def test_refusals_are_one_line_exit_2(tmp_path, capsys, argv, words):
     assert not f.exists()
 
 
+@pytest.mark.rotorpy
 def test_rotorpy_vehicle_by_name(tmp_path, capsys):
     require_module("rotorpy", "pip install 'fxtsym[rotorpy]'")
     f = tmp_path / "cf.toml"

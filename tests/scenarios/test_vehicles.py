@@ -26,6 +26,7 @@ def test_paper_vehicle_equals_the_practical_scenarios():
     assert load_vehicle("paper_vehicle") == load(shipped("paper_vehicle_practical")).vehicle
 
 
+@pytest.mark.rotorpy
 @pytest.mark.parametrize("preset, module", [("hummingbird", "hummingbird_params"), ("crazyflie", "crazyflie_params")])
 def test_rotorpy_presets_equal_rotorpys_quad_params(preset, module):
     require_module("rotorpy", "pip install 'fxtsym[rotorpy]'")
