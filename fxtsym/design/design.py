@@ -188,7 +188,7 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     bM, bm, lam_b, beta_rule = R.surface_gains(w_pos)
     K_s, Ks_rule = R.reaching_gain(delta_s)
     eps_s, eps_rule = R.boundary_layer(K_s, bM)
-    k_i, i_lim, (ki_rule, ilim_rule) = R.integral(bM, req.mass_error, d2_bound, g)
+    k_i, i_lim, (ki_rule, ilim_rule) = R.integral(bM, gamma, req.mass_error, d2_bound, g)
     alpha = min(auth["alpha_x"], auth["alpha_y"]) * (1 - req.inertia_error)
     s_lin, s_mar, s_rule = R.attitude_s_saturation(max(K0), alpha)
     r_lin, r_mar, r_rule = R.attitude_rate_saturation(k_eps, 0.5)

@@ -46,6 +46,8 @@ TILT_MAX_DEG = 60.0
 LAMBDA_OMEGA, LAMBDA_S, LAMBDA_X1, K_S1 = 3.0, 3.0, 3.0, 0.1
 #: integral action (P10): its pole over the surface pole; its bound over the mass error's acceleration
 INTEGRAL_RATIO, INTEGRAL_LIMIT_MARGIN = 1.0 / 3.0, 1.5
+#: the integral's pole is at most gamma over this
+INTEGRAL_GAMMA_DIVISOR = 20.0
 
 
 def model_error_scale(error: float) -> float:
@@ -104,15 +106,20 @@ def boundary_layer(k_s: float, beta_M: float):
                          f"the surface pole (the paper's ratio: 1.5/0.1 against 3/tanh(1))")
 
 
-def integral(beta_M: float, mass_error: float, force: float, g: float):
+def integral(beta_M: float, gamma: float, mass_error: float, force: float, g: float):
     """P10 (xi' = k_I^2 clamp(s), u0 - xi): inside the boundary layer s' = -w_vel s - (xi - d), so the integral
-    settles with the pole k_I^2/w_vel; k_I^2 = w_vel w_surf INTEGRAL_RATIO puts that pole at INTEGRAL_RATIO x
-    the surface pole w_surf = beta_M/tanh(1) (w_vel = VELOCITY_RATIO w_surf, the velocity loop's pole).
+    settles with the pole p = k_I^2/w_vel (w_vel = VELOCITY_RATIO w_surf, the velocity loop's pole, w_surf =
+    beta_M/tanh(1) the surface pole).  p = min(INTEGRAL_RATIO w_surf, gamma/INTEGRAL_GAMMA_DIVISOR): slower than
+    the position loop and than the attitude chain that carries its correction (gamma of (40), which the motor lag
+    limits: a faster integral made the Crazyflie's 72 ms lag oscillate in the design campaign).
     integral_limit = INTEGRAL_LIMIT_MARGIN x (the mass error's acceleration at hover e g + the force disturbance)."""
     w_surf = beta_M / TANH1
-    k = w_surf * math.sqrt(VELOCITY_RATIO * INTEGRAL_RATIO)
+    w_vel = VELOCITY_RATIO * w_surf
+    p = min(INTEGRAL_RATIO * w_surf, gamma / INTEGRAL_GAMMA_DIVISOR)
+    k = math.sqrt(p * w_vel)
     lim = INTEGRAL_LIMIT_MARGIN * (mass_error * g + force)
-    return k, lim, (f"P10: the integral's pole k_I^2/w_vel = {INTEGRAL_RATIO:.3g} x the surface pole {w_surf:.4g} rad/s",
+    return k, lim, (f"P10: the integral's pole k_I^2/w_vel = {p:.3g} 1/s = min({INTEGRAL_RATIO:.3g} x the surface pole "
+                    f"{w_surf:.4g}, gamma/{INTEGRAL_GAMMA_DIVISOR:g})",
                     f"P10: {INTEGRAL_LIMIT_MARGIN:g} x (mass error {mass_error:g} g + force {force:.3g}) m/s^2")
 
 
