@@ -8,7 +8,7 @@ Defaults (each a choice, stated; every one configurable):
   arm, m g x (the paper's sup|d3_x| = 0.4 N m is its weight at 9.4 mm, 3.0% of its 0.315 m arm);
 * no wind; the drag in wind, a linear ``drag`` (N/(m/s)): the rotors' drag at hover ``n k_d omega_hover``
   from the vehicle's k_d (RotorPy's rotor drag model) unless given;
-* the model error: +-30% of the mass and of the inertia (the issue's example).
+* the model error: +-30% of the mass and of the inertia (an airframe flown with and without payload).
 """
 from __future__ import annotations
 

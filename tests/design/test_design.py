@@ -67,7 +67,7 @@ def test_K_s_meets_23_against_an_independent_mu():
 
 
 def test_gamma_from_the_crazyflie_lag():
-    # the issue: the Crazyflie's 72 ms lag needs gamma ~ 5 rad/s instead of 15
+    # hand tuning found that the Crazyflie's 72 ms lag needs gamma ~ 5 rad/s instead of 15
     g = _design("crazyflie").scenario.attitude.gamma
     assert g == pytest.approx(math.tan(math.radians(20.0)) / 0.072, rel=1e-12)
     assert 4.0 < g < 6.0
