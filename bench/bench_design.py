@@ -1,5 +1,5 @@
 """Targets of `fxtsym design` for the designed scenarios, no hand edit.
-"""Targets of issue 18 (deliverable 7) for the designed scenarios, no hand edit.
+"""Targets of `fxtsym design` for the designed scenarios, no hand edit.
 
     .venv/bin/python bench/bench_design.py [--presets crazyflie,hummingbird,...] [--duration 10] [--skip-rotorpy]
                                             [--campaign] [--workers N] [--out DIR]
