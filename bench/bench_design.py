@@ -1,4 +1,4 @@
-"""Targets of `fxtsym design` for the designed scenarios, no hand edit.
+#!/usr/bin/env python3
 """Targets of `fxtsym design` for the designed scenarios, no hand edit.
 
     .venv/bin/python bench/bench_design.py [--presets crazyflie,hummingbird,...] [--duration 10] [--skip-rotorpy]
