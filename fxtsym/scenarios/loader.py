@@ -517,8 +517,9 @@ def _rotors(r: _Reader, vehicle_sec) -> Rotors:
     else:
         raise r.err(f"{name}.thrust_max", "missing key (or give k_f and omega_max)")
     drag = {k: r.number(s, name, k, nonneg=True) for k in ("k_d", "k_z") if k in s}
-    if drag and k_f is None:
-        raise r.err(f"{name}.{next(iter(drag))}", "needs k_f (N/(rad/s)^2): rotor drag is per rad/s of rotor speed")
+    nonzero = [k for k, v in drag.items() if v != 0]      # no drag (0, as the writer writes it) needs no k_f
+    if nonzero and k_f is None:
+        raise r.err(f"{name}.{nonzero[0]}", "needs k_f (N/(rad/s)^2): rotor drag is per rad/s of rotor speed")
     # f_min < f_max, the hover thrusts and the geometry (rank, condition): the parameter rules (_check_vehicle)
     return Rotors(layout, arm, f_min, f_max, c_tau_f, tuple(int(x) for x in spin), tau_m, k_f, omega_max, positions,
                   **drag)
