@@ -32,7 +32,9 @@ def _mu(lam):
 
 @pytest.mark.parametrize("preset", preset_names())
 def test_every_preset_designs_and_reads_back(preset, tmp_path):
-    d = _design(preset)
+    # the firmware's Crazyflie 2.1 (THRUST_MAX 0.12 N per motor) has the thrust margin for +-20% of mass, not 30%
+    # (its design with 0.3 is refused by 0.06%: the test of refusals below; its shipped scenario uses 0.2)
+    d = _design(preset, **({"mass_error": 0.2} if preset == "crazyflie21" else {}))
     f = tmp_path / "s.toml"
     f.write_text(d.to_toml(header="test"))
     with warnings.catch_warnings():
@@ -93,6 +95,12 @@ def test_a_torque_beyond_the_authority_is_refused_by_how_much():
     assert "\n" not in msg and "torque = 0.02 N m cannot be met" in msg
     assert f"{min(auth['x'], auth['y']):.4g} N m" in msg
     assert f"exceeds it by {0.02 - min(auth['x'], auth['y']):.4g} N m" in msg
+
+
+def test_the_firmware_crazyflie_lacks_the_margin_for_30_percent_of_mass():
+    # 5% of g + 0.3 g = 3.4335 m/s^2 against the vertical margin of its collective range
+    with pytest.raises(DesignError, match="force \\+ mass error x g = 3.433 m/s\\^2 cannot be met"):
+        _design("crazyflie21")
 
 
 def test_a_force_beyond_the_thrust_margin_is_refused():
