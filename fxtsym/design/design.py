@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from ..scenarios.loader import from_dict
 from ..scenarios.model import Scenario
 from . import rules as R
-from .bandwidth import RATE_PHASE_MARGIN_DEG, Bandwidths, bandwidths, collective, hover_authority, rotor_geometry, thrust_headroom
+from .bandwidth import POSITION_SEPARATION, RATE_PHASE_MARGIN_DEG, Bandwidths, bandwidths, collective, hover_authority, rotor_geometry, thrust_headroom
 from .requirements import COM_OFFSET_FRACTION, FORCE_FRACTION, DesignError, Requirements
 
 __all__ = ["Design", "design", "VARIANTS", "CIRCLE_RADIUS", "CIRCLE_HZ", "CIRCLE_HEIGHT"]
@@ -154,7 +154,7 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     sJ, sm = R.model_error_scale(req.inertia_error), R.model_error_scale(req.mass_error)
     k_rate = bw.rate_pole * sJ
     w_att = bw.attitude * sJ
-    w_pos = min(bw.position * sm, w_att / 2.0)
+    w_pos = min(bw.position * sm, w_att / POSITION_SEPARATION)
 
     # -- 2. the disturbances to reject -------------------------------------------------------------------
     # rounded to 4 significant digits: they are written as exact decimals in the scenario's signals
@@ -193,12 +193,7 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     s_lin, s_mar, s_rule = R.attitude_s_saturation(max(K0), alpha)
     r_lin, r_mar, r_rule = R.attitude_rate_saturation(k_eps, 0.5)
     odd, odd_rule = R.omega_d_dot_cutoff(gamma)
-    # (8) on (53): K0 > 2 delta3/mu(lambda_omega), delta3 the torque over the smallest inertia the model allows
-    J = vehicle.inertia
-    d3_acc = torque / (min(J[0][0], J[1][1]) * (1 - req.inertia_error))
-    need_K0 = 2 * d3_acc / R.mu(R.LAMBDA_OMEGA)
-    rules[("position", "K_s")] = Ks_rule + f"; delta_s = force {force:.3g} + wind drag {wind_acc:.3g} + mass error " \
-                                           f"{req.mass_error:g} g"
+    rules[("position", "K_s")] = Ks_rule + f"; delta_s = force {force:.3g} + wind drag {wind_acc:.3g} m/s^2"
     rules[("position", "beta_M")] = beta_rule + (f"; position bandwidth {bw.position:.4g} rad/s ({bw.position_limit}) / "
                                                  f"(1 + mass error {req.mass_error:g})")
     rules[("position", "beta_m")] = "(16): the paper's beta_m/beta_M = 1/3 (beta_M > beta_m > 0)"
