@@ -185,8 +185,20 @@ class Scenario:
     geometric: Geometric | None = None
 
     def to_toml(self, comments=None, header: str = "") -> str:
-        """The scenario as TOML text (:func:`fxtsym.scenarios.writer.to_toml`): comments[(section, key)] beside
-        each value; load(to_toml(s)) == s but for ``source``."""
+        """The scenario as TOML text (:func:`fxtsym.scenarios.writer.to_toml`); load(to_toml(s)) == s but for ``source``.
+
+        Parameters
+        ----------
+        comments : dict, optional
+            {(section, key): text} written beside each value (section as in the file, e.g. ``"vehicle.rotors"``;
+            key ``""``: under the table's header).
+        header : str
+            Lines written as comments at the top of the file.
+
+        Returns
+        -------
+        str
+        """
         from .writer import to_toml
         return to_toml(self, comments, header)
 
