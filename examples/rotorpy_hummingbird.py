@@ -5,10 +5,10 @@
 
 Needs the optional extra: pip install 'fxtsym[rotorpy]'.  The script
 
-1. takes RotorPy's stock Hummingbird parameters and turns them into a scenario: fxtsym's practical
-   scenario (paper_vehicle_practical.toml: the paper's gains, the flight-ready limits; thrust_headroom
-   0.05 instead of 0.2, for an airframe with a thrust/weight of 10) with the Hummingbird as its
-   [vehicle] and [vehicle.rotors] (vehicle_from_quad_params, replace_vehicle);
+1. takes RotorPy's stock Hummingbird parameters (vehicle_from_quad_params, as a vehicle file would hold
+   them) and designs the practical controller for it (fxtsym.design.design: every gain and limit from a
+   stated rule, written beside it in the scenario file; `fxtsym design --vehicle rotorpy:hummingbird` does
+   the same from the command line);
 2. generates the controller's C for it (fxtsym generate) and loads it through the Python binding;
 3. flies RotorPy's own Multirotor (rotor lag, aerodynamic drag, RotorPy's integrator) on a circle of
    RotorPy's ThreeDCircularTraj in RotorPy's Environment, with FxtsymController as the controller:
@@ -41,25 +41,28 @@ def main(argv=None) -> int:
     from rotorpy.vehicles.hummingbird_params import quad_params
     from rotorpy.vehicles.multirotor import Multirotor
 
-    from fxtsym import scenarios
     from fxtsym.codegen import generate
+    from fxtsym.design import Requirements, design
     from fxtsym.integrations import load
-    from fxtsym.integrations.rotorpy import FxtsymController, replace_vehicle, vehicle_from_quad_params
+    from fxtsym.integrations.rotorpy import FxtsymController, vehicle_from_quad_params
+    from fxtsym.scenarios.vehicles import vehicle_from_dict
 
     with tempfile.TemporaryDirectory(prefix="fxtsym-hummingbird-") as tmp:
         work = args.out or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
-        # 1. the scenario: fxtsym's practical controller settings on RotorPy's Hummingbird
+        # 1. the scenario: the practical controller designed for RotorPy's Hummingbird
         hb = vehicle_from_quad_params(quad_params)
         print(f"Hummingbird as a fxtsym vehicle: {hb['vehicle']}")
         print(f"  rotor order (fxtsym rotor i = RotorPy rotor): {hb['rotor_order']}; RotorPy aerodynamics fxtsym's "
               f"plant lacks: {hb['not_represented']}")
-        base = scenarios.shipped("paper_vehicle_practical").read_text()
-        # the Hummingbird lifts 10 times its weight: 20% of each rotor's range kept for torque (the scenario's
-        # choice for the paper's vehicle) would put the lowest collective thrust above the hover thrust
-        base = base.replace("thrust_headroom = 0.2 ", "thrust_headroom = 0.05 ")
+        vehicle = vehicle_from_dict({"name": "hummingbird", "source": "RotorPy hummingbird_params",
+                                     "vehicle": hb["vehicle"]}).vehicle
+        d = design(vehicle, Requirements(control_rate=500.0), name="hummingbird_practical")
+        print(f"  designed: {d.bandwidths.explain('attitude')}; gamma {d.scenario.attitude.gamma:.3g} rad/s, "
+              f"thrust_headroom {d.scenario.practical.thrust_headroom:.3g}, tilt limit "
+              f"{d.scenario.practical.max_tilt_deg:.3g} deg")
         scenario_file = work / "hummingbird_practical.toml"
-        scenario_file.write_text(replace_vehicle(base, hb["vehicle"], name="hummingbird_practical"))
+        scenario_file.write_text(d.to_toml(header="designed for RotorPy's Hummingbird by examples/rotorpy_hummingbird.py"))
         # 2. the controller: generated C, compiled and loaded through the binding
         generate(work / "generated", scenario_file)
         ctl = load(work / "generated")
