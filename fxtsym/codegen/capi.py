@@ -494,6 +494,8 @@ GROWTH_DOC = {
               " *  actuators' limits."),
     "practical": ("  This is the practical\n *  variant: its thrust and torque stay within the rotors' limits (README.md, "
                   "\"Variant\")."),
+    "fixed_time": ("  This is the fixed-time\n *  variant (F1 of fxtsym.quadrotor.fixed_time): the paper's law with sign(e_p)|e_p|^a added to\n"
+                   " *  the surface; it grows like the paper's law: saturate thrust and torque to the actuators' limits."),
     "geometric": ("  This is the geometric\n *  baseline (Lee, Leok, McClamroch), not the paper's law: thrust and torque grow "
                   "linearly with the\n *  errors; saturate them to the actuators' limits (README.md, \"Variant\")."),
 }

@@ -389,6 +389,9 @@ GROWTH_MD = {
               "steps you feed it."),
     "practical": ("This is the practical variant: its demand is bounded for any error, and its thrust and\n"
                   "torque are the wrench the rotors can give (section \"Variant\" below)."),
+    "fixed_time": ("This is the fixed-time variant (F1, `fxtsym.quadrotor.fixed_time`): it grows like the paper's law\n"
+                   "unless the flight-ready limits are on (`[fixed_time] limits`), so **saturate thrust and torque to\n"
+                   "your actuators' limits** (section \"Variant\" below)."),
     "geometric": ("This is the geometric baseline, not the paper's law: its thrust and torque grow linearly with\n"
                   "the errors, so **saturate them to your actuators' limits** (section \"Variant\" below)."),
 }
@@ -408,6 +411,15 @@ def _variant_markdown(p: Plan) -> str:
             "s_omega in tau0 of (52) (P9).  Each is the identity where "
             "its limit is not active; the parameters `position_boundary` ... `attitude_s_margin` set them.  The command's "
             "`demand` is the wrench asked for before P8.")
+    if p.variant == "fixed_time":
+        parts.append(
+            "\n\n## Variant: fixed_time (F1: the paper's law with a fixed-time sliding surface)\n\n"
+            "`fxt_quav_step` runs (20) with tau(e_p,i) in (14), (20) replaced by sigma(e_p,i) = tau(e_p,i) + "
+            "`kappa_x1` sign(e_p,i)|e_p,i|^`a_x1` and phi by sigma' (its exact derivative; |e_p,i|^(a-1) evaluated at "
+            "max(|e_p,i|, `x1_floor`)), phi kept as the factor of k_s1 sign(s) (`fxtsym.quadrotor.fixed_time`).  "
+            "On the sliding surface e_p reaches 0 in a time bounded independently of the initial error "
+            "(`fxtsym verify`'s settling certificate).  With `position_boundary` ... `attitude_s_margin` in the "
+            "parameters, the flight-ready limits P1-P9 apply on top.")
     if p.variant == "geometric":
         parts.append(
             "\n\n## Variant: geometric (Lee, Leok, McClamroch's SE(3) tracking controller, not the paper's law)\n\n"

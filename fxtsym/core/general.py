@@ -235,11 +235,14 @@ class Shaping:
                                         keeps cancelling its derivative with sigma' in place of phi
     ``switch(s)``                       replaces sign(s) (e.g. a boundary layer sat(s/eps))
     ``h_arg(s)``                        the argument given to h of (21) (e.g. s clipped to a cap)
+    ``reach(x1)``                       the factor of beta k_s1 sign(s) in (20) in place of sigma' (None:
+                                        sigma'); the fixed-time variant keeps phi_lambda_x1 there
     """
 
     surface: Callable
     switch: Callable
     h_arg: Callable
+    reach: Callable | None = None
 
 
 def law20(f_val, g_val, x1, x1_dot, t, gains: SlidingGains, B=S.CASADI_DOUBLE, shaping: Shaping | None = None):
@@ -264,8 +267,12 @@ def law20(f_val, g_val, x1, x1_dot, t, gains: SlidingGains, B=S.CASADI_DOUBLE, s
     sigma, dsigma = shaping.surface(x1)
     s = x1_dot + b * sigma
     sg = shaping.switch(s)
-    bracket = (f_val + gains.k_s * sg * S.h(shaping.h_arg(s), gains.lambda_s, B)
-               + b * dsigma * (x1_dot + gains.k_s1 * sg) + bd * sigma)
+    if shaping.reach is None:
+        bracket = (f_val + gains.k_s * sg * S.h(shaping.h_arg(s), gains.lambda_s, B)
+                   + b * dsigma * (x1_dot + gains.k_s1 * sg) + bd * sigma)
+    else:
+        bracket = (f_val + gains.k_s * sg * S.h(shaping.h_arg(s), gains.lambda_s, B)
+                   + b * (dsigma * x1_dot + shaping.reach(x1) * gains.k_s1 * sg) + bd * sigma)
     return -bracket / g_val, s
 
 

@@ -52,7 +52,7 @@ import casadi as ca
 
 from ..core import scalar as S
 from ..core.so3 import quat_normalize, quat_to_rot
-from . import attitude, desired, differentiator, mixer, position, practical
+from . import attitude, desired, differentiator, fixed_time, mixer, position, practical
 
 __all__ = ["LAYOUT", "VARIANTS", "ROTOR_PARAMS", "ROTOR_COMMAND", "CONSTANT_KEYS", "CACHE_RANGE", "layout", "layout_for",
            "variant_of", "size", "build_step", "build_step_parts", "build_reset", "build_mix", "step_constants",
@@ -60,7 +60,7 @@ __all__ = ["LAYOUT", "VARIANTS", "ROTOR_PARAMS", "ROTOR_COMMAND", "CONSTANT_KEYS
            "unpack", "pack"]
 
 #: the controller variants a scenario can choose
-VARIANTS = ("paper", "practical")
+VARIANTS = ("paper", "practical", "fixed_time")
 
 LAYOUT = {
     "params": [
@@ -113,6 +113,10 @@ ROTOR_PARAMS = (("rotor_x", 4), ("rotor_y", 4), ("rotor_yaw", 4), ("rotor_thrust
 ROTOR_COMMAND = tuple(mixer.MIX_OUTPUTS)
 
 UNITS.update(practical.UNITS)
+UNITS.update(fixed_time.UNITS)
+#: rules on the fixed-time variant's own parameters (:mod:`fxtsym.baselines`' protocol; they apply only to a
+#: layout that has those members)
+PARAM_RULES = fixed_time.PARAM_RULES
 UNITS.update({
     "rotor_x": "m, rotor positions along body x", "rotor_y": "m, rotor positions along body y",
     "rotor_yaw": "m, yaw torque per N of rotor thrust (spin * c_tau_f)", "rotor_thrust_min": "N, per rotor",
@@ -125,14 +129,22 @@ UNITS.update({
 })
 
 
-def layout(variant: str = "paper", rotors: bool = False) -> dict:
-    """The vector layout of a variant (``"paper"`` or ``"practical"``), with or without rotor fields.
+def layout(variant: str = "paper", rotors: bool = False, limits: bool = False) -> dict:
+    """The vector layout of a variant (``"paper"``, ``"practical"`` or ``"fixed_time"``), with or without rotor
+    fields.
 
     ``layout("paper", False)`` is :data:`LAYOUT`.  The practical variant always has rotors (its limits
-    come from them)."""
+    come from them); so does the fixed-time variant with the flight-ready ``limits`` on top (its parameters
+    come after the practical variant's)."""
     if variant not in VARIANTS:
         raise ValueError(f"variant={variant!r}: must be one of {VARIANTS}")
     out = {k: list(v) for k, v in LAYOUT.items()}
+    if variant == "fixed_time":
+        if limits:
+            out["params"] += list(practical.PARAMS)
+            out["command"] += [("demand", 4)]
+            rotors = True
+        out["params"] += list(fixed_time.PARAMS)
     if variant == "practical":
         out["params"] += list(practical.PARAMS)
         out["command"] += [("demand", 4)]
@@ -153,11 +165,17 @@ def _has_rotors(scenario) -> bool:
     return getattr(getattr(scenario, "vehicle", None), "rotors", None) is not None
 
 
+def fixed_time_limits(scenario) -> bool:
+    """True when the scenario's fixed-time variant has the flight-ready limits on top (``[fixed_time] limits``)."""
+    ft = getattr(scenario, "fixed_time", None)
+    return variant_of(scenario) == "fixed_time" and ft is not None and ft.limits == "practical"
+
+
 def layout_for(scenario) -> dict:
     """The layout of a scenario's controller: its variant, with rotor fields if it has rotors."""
     if scenario is None:
         return layout()
-    return layout(variant_of(scenario), _has_rotors(scenario))
+    return layout(variant_of(scenario), _has_rotors(scenario), fixed_time_limits(scenario))
 
 
 def size(kind: str, lay: dict | None = None) -> int:
@@ -265,8 +283,15 @@ def _step_expressions(P, X, SP, Y, dt, law, B, variant="paper", lay=None, consta
     e_p_dot = differentiator.differentiator_output(z1, known)
 
     t = X["t"]
-    practical_ = variant == "practical"
-    if practical_:
+    limited = variant == "fixed_time" and "position_boundary" in P                               # F1 + P1-P9
+    practical_ = variant == "practical" or limited
+    if variant == "fixed_time":
+        u0, s = position.position_law(e_p, e_p_dot, SP["a_d"], t, _Gains(P), P["K_s"], P["gravity"], B,
+                                      fixed_time.shaping(P, B, limits=limited))                    # F1
+        u0 = _clamp(u0, "u0")
+        if limited:
+            u0 = practical.limit_acceleration(u0, P)                                              # P4
+    elif practical_:
         u0, s = position.position_law(e_p, e_p_dot, SP["a_d"], t, _Gains(P), P["K_s"], P["gravity"], B,
                                       practical.position_shaping(P, B))
         u0 = practical.limit_acceleration(_clamp(u0, "u0"), P)                                  # P4
@@ -341,7 +366,7 @@ def _variant_law(scenario, law):
 
 
 def _step_name(variant, law):
-    return {"practical": "quav_step_practical"}.get(variant, "quav_step" if law == "derived" else "quav_step_paper44")
+    return {"practical": "quav_step_practical", "fixed_time": "quav_step_fixed_time"}.get(variant, "quav_step" if law == "derived" else "quav_step_paper44")
 
 
 def build_step(scenario=None, precision: str = "double", law: str | None = None) -> ca.Function:
@@ -430,22 +455,31 @@ def default_params(scenario) -> dict:
     }
     lay = layout_for(scenario)
     if variant_of(scenario) == "practical":
-        pr = scenario.practical
-        vals.update({
-            "position_boundary": [pr.position_boundary], "error_linear": [pr.error_linear],
-            "error_margin": [pr.error_margin], "s_cap": [pr.s_cap], "thrust_headroom": [pr.thrust_headroom],
-            "max_tilt": [math.radians(pr.max_tilt_deg)], "attitude_rate_linear": [pr.attitude_rate_linear],
-            "attitude_rate_margin": [pr.attitude_rate_margin],
-            "use_eq39": [1.0 if pr.desired_input == "paper39" else 0.0],
-            "thrust_norm": [1.0 if pr.thrust == "norm" else 0.0],
-            "attitude_s_linear": [pr.attitude_s_linear], "attitude_s_margin": [pr.attitude_s_margin],
-        })
+        vals.update(_practical_values(scenario.practical))
+    if variant_of(scenario) == "fixed_time":
+        if fixed_time_limits(scenario):
+            vals.update(_practical_values(scenario.practical))
+        ft = scenario.fixed_time
+        vals.update({k: [getattr(ft, k) if ft is not None else fixed_time.DEFAULTS[k]] for k, _ in fixed_time.PARAMS})
     if "rotor_command" in lay:
         vals.update(rotor_param_values(v))
     assert [k for k, _ in lay["params"]] == list(vals), "default_params out of step with the layout"
     for (k, n) in lay["params"]:
         assert len(vals[k]) == n and all(math.isfinite(x) for x in vals[k]), k
     return vals
+
+
+def _practical_values(pr) -> dict:
+    """The :data:`fxtsym.quadrotor.practical.PARAMS` fields of a ``[practical]`` section: {field: [floats]}."""
+    return {
+        "position_boundary": [pr.position_boundary], "error_linear": [pr.error_linear],
+        "error_margin": [pr.error_margin], "s_cap": [pr.s_cap], "thrust_headroom": [pr.thrust_headroom],
+        "max_tilt": [math.radians(pr.max_tilt_deg)], "attitude_rate_linear": [pr.attitude_rate_linear],
+        "attitude_rate_margin": [pr.attitude_rate_margin],
+        "use_eq39": [1.0 if pr.desired_input == "paper39" else 0.0],
+        "thrust_norm": [1.0 if pr.thrust == "norm" else 0.0],
+        "attitude_s_linear": [pr.attitude_s_linear], "attitude_s_margin": [pr.attitude_s_margin],
+    }
 
 
 def rotor_param_values(vehicle) -> dict:

@@ -47,7 +47,7 @@ from ..quadrotor.controller import rotor_param_values
 from ..quadrotor.rotors import LAYOUT_ANGLES_DEG
 from . import expressions as X
 from .limits import timing
-from .model import (AttitudeGains, Controller, Differentiator, Disturbances, Geometric, Initial, Noise, PositionGains,
+from .model import (AttitudeGains, Controller, Differentiator, Disturbances, FixedTime, Geometric, Initial, Noise, PositionGains,
                     Practical, Rotors, Scenario, Simulation, Trajectory, Vehicle, Wind)
 
 __all__ = ["load", "from_dict", "default_path", "shipped"]
@@ -267,8 +267,8 @@ def load(path=None, *, check_gains: bool = True) -> Scenario:
 
 
 _SECTIONS = ("vehicle", "position", "attitude", "differentiator", "trajectory", "disturbances", "initial",
-             "simulation", "controller", "practical", "geometric")
-_OPTIONAL_SECTIONS = ("controller", "practical", "geometric")
+             "simulation", "controller", "practical", "geometric", "fixed_time")
+_OPTIONAL_SECTIONS = ("controller", "practical", "geometric", "fixed_time")
 
 
 def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenario:
@@ -339,7 +339,7 @@ def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenari
         if practical is None:
             raise r.err("practical", "missing section (controller.variant = 'practical' reads its limits there)")
     scn = Scenario(name, str(file), vehicle, pos, att, diff, traj, dist, init, sim, controller, practical,
-                   _geometric(r, data, controller))
+                   _geometric(r, data, controller), _fixed_time(r, data, controller, vehicle, practical))
     _check_controller(r, scn, check_gains)
     return scn
 
@@ -470,6 +470,23 @@ def _geometric(r: _Reader, data, controller: Controller) -> Geometric | None:
     return Geometric(r.number(s, name, "k_x_per_mass"), r.number(s, name, "k_v_per_mass"), r.number(s, name, "k_R"),
                      r.number(s, name, "k_Omega"), r.number(s, name, "reference_derivative_cutoff", nonneg=True),
                      r.choice(s, name, "desired_rates", ("model", "zero")))
+
+
+def _fixed_time(r: _Reader, data, controller: Controller, vehicle: Vehicle, practical) -> FixedTime | None:
+    """``[fixed_time]`` (optional): the fixed-time variant's surface term; its defaults when absent and the variant
+    is 'fixed_time'.  ``limits`` defaults to "practical" when the scenario has rotors and a [practical] section."""
+    name = "fixed_time"
+    if name not in data and controller.variant != "fixed_time":
+        return None
+    s = r.section(name, (), optional=("kappa_x1", "a_x1", "x1_floor", "limits"), data={name: data.get(name, {})})
+    d = FixedTime()
+    vals = {k: r.number(s, name, k) if k in s else getattr(d, k) for k in ("kappa_x1", "a_x1", "x1_floor")}
+    default_limits = "practical" if (practical is not None and vehicle.rotors is not None) else "none"
+    limits = r.choice(s, name, "limits", ("none", "practical")) if "limits" in s else default_limits
+    if limits == "practical" and (practical is None or vehicle.rotors is None):
+        raise r.err("fixed_time.limits", "'practical' needs a [practical] section and [vehicle.rotors]")
+    # 1/2 <= a < 1, kappa > 0, the floor: the parameter rules (fxtsym.quadrotor.fixed_time.PARAM_RULES)
+    return FixedTime(**vals, limits=limits)
 
 
 def _noise(r: _Reader, sim_sec) -> Noise:

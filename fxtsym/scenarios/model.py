@@ -46,7 +46,7 @@ class Vehicle:
 @dataclass(frozen=True)
 class Controller:
     """``[controller]``: which controller the scenario uses."""
-    variant: str = "paper"      # "paper" | "practical" | "geometric"
+    variant: str = "paper"      # "paper" | "practical" | "fixed_time" | "geometric"
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,15 @@ class Practical:
     thrust: str                 # "projected" | "norm"
     attitude_s_linear: float = math.inf   # rad/s (P9; inf: off)
     attitude_s_margin: float = 1.0        # rad/s
+
+
+@dataclass(frozen=True)
+class FixedTime:
+    """``[fixed_time]``: the fixed-time variant's surface term (F1 of :mod:`fxtsym.quadrotor.fixed_time`)."""
+    kappa_x1: float = 1.0       # m^(1-a)
+    a_x1: float = 0.5           # exponent, 1/2 <= a < 1
+    x1_floor: float = 1e-9      # m, floating-point guard of |x1|^(a-1)
+    limits: str = "none"        # "none" | "practical" (P1-P9 on top)
 
 
 @dataclass(frozen=True)
@@ -170,6 +179,7 @@ class Scenario:
     controller: Controller = Controller()
     practical: Practical | None = None
     geometric: Geometric | None = None
+    fixed_time: FixedTime | None = None
 
     # -- derived signals (exact, SymPy) ------------------------------------------------
     def d2_accel(self):
