@@ -214,6 +214,39 @@ def _gains_section(scn, lam_req, phi, certs, design):
     return entries, settling, bounds, rep
 
 
+def _fixed_time_section(scn, bounds, certs):
+    """Theorem F of the fixed-time variant (:mod:`fxtsym.quadrotor.fixed_time`) for the scenario's gains and
+    disturbance bounds (its [fixed_time] values, or the defaults): the settling certificate and its checker's verdict."""
+    from .settling_certificate import certify_settling
+    from .settling_checker import settling_failures
+    phi_x1 = certs.get(scn.position.lambda_x1)
+    sc = certify_settling(scn, bounds, phi_x1)
+    d = json.loads(json.dumps(_jsonable(sc.to_dict())))
+    fails = settling_failures(d, json.loads(json.dumps(_jsonable(phi_x1.to_dict())))) if sc.proved else []
+    axes = [dict(axis=a.axis, delta_s=a.delta_s, mu_lo=a.mu["mu_lo"], T_s_max=a.T_s_max, beta_s=a.beta_s,
+                 T_slide=a.T_slide, T_max=a.T_max, premises=a.premises) for a in sc.axes]
+    return {"proved": sc.proved, "accepted": bool(sc.proved and not fails), "checker_failures": fails,
+            "T_max": sc.T_max, "kappa_x1": sc.axes[0].kappa_x1, "a_x1": sc.axes[0].a_x1, "axes": axes,
+            "variant_flown": getattr(scn.controller, "variant", "paper") == "fixed_time"}, sc
+
+
+def _fixed_time_markdown(ft) -> list:
+    """The section of report.md on Theorem F, beside (25)."""
+    T = f"{ft['T_max']:.6g} s" if ft["T_max"] is not None else "none (premises violated)"
+    L = ["## The fixed-time variant: Theorem F beside (25)", "",
+         f"(25) of the paper's law is +oo (g_inf of (10) diverges); the fixed-time variant F1 "
+         f"(`fxtsym.quadrotor.fixed_time`, kappa_x1 = {ft['kappa_x1']:g}, a = {ft['a_x1']:g}) has the finite bound "
+         f"**T_max = {T}** for these gains and disturbance bounds, proved with arb (`settling_certificate.json`; "
+         f"independent checker: {'accepted' if ft['accepted'] else 'NOT accepted'}).  "
+         + ("This scenario flies that variant." if ft["variant_flown"] else
+            "(This scenario flies another variant; the bound is what F1 would have with its gains.)"), "",
+         "| axis | delta_s | mu_s >= | T_s,max (24) | beta_s | sliding phase | T_max |", "|---|---|---|---|---|---|---|"]
+    for a in ft["axes"]:
+        L.append(f"| {a['axis']} | {_f(a['delta_s'])} | {_f(a['mu_lo'])} | {_f(a['T_s_max'])} s | {_f(a['beta_s'])} | "
+                 f"{_f(a['T_slide'])} s | {_f(a['T_max'])} s |")
+    return L + [""]
+
+
 def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) -> VerifyResult:
     """Run the whole verification; write the report files if ``out_dir`` is given.
 
@@ -249,8 +282,12 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
             positive = bool(certs.get(scn.position.lambda_x1).positive and certs.get(scn.attitude.lambda_omega).positive)
             practical = practical_guarantees(scn, bounds, positive)
         done.update(gains=gains_entries, settling_times=settling, disturbance_bounds=bounds)
+        stage = "the settling certificate of the fixed-time variant"
+        fixed_time, settling_cert = _fixed_time_section(scn, bounds, certs)
+        done["fixed_time"] = fixed_time
         stage = "the paper audit"
         ctx = AuditContext(lam=lam, phi_cert=cert, design=design, examples=_examples(scn, bounds))
+        ctx.shared["fixed_time"] = fixed_time
         ctx.shared["positivity_range"] = brackets
         if 3.0 in certs.by_lam:
             ctx.shared["cert3"] = certs.by_lam[3.0]
@@ -274,6 +311,9 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
         failures.append("the phi certificate did not pass the independent checker")
     if not bounds.get("rigorous"):
         failures.append("disturbance bounds not rigorous for " + ", ".join(bounds.get("not_rigorous", [])))
+    if getattr(scn.controller, "variant", "paper") == "fixed_time" and not fixed_time["accepted"]:
+        failures.append("the settling certificate of the fixed-time variant is not proved or not accepted by its "
+                        "checker: " + "; ".join(fixed_time["checker_failures"] or ["premises violated"]))
     report = {
         "equations": equations,
         "phi": phi,
@@ -283,6 +323,7 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
         "scenario": {"name": scn.name, "file": scn.source, "horizon_s": bounds["horizon"]},
         "audit_counts": counts(equations),
         **({"practical": practical} if practical is not None else {}),
+        "fixed_time": fixed_time,
         "exit_status": 0 if not failures else 1,
         "failures": failures,
     }
@@ -293,6 +334,7 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
     if folder is not None:
         folder.write_text("report.json", json.dumps(_jsonable(report), indent=1, default=str) + "\n")
         folder.write_text("phi_certificate.json", json.dumps(_jsonable(cert.to_dict()), indent=1) + "\n")
+        folder.write_text("settling_certificate.json", json.dumps(_jsonable(settling_cert.to_dict()), indent=1) + "\n")
         folder.write_text("report.md", _markdown(report, rep))
         folder.finish()
         res.out_dir = folder.path
@@ -311,6 +353,7 @@ def _write_partial(folder, scn, lam, stage, done, seconds):
         cert = done["phi_certificate"]
         report["phi_claim"] = cert.claim()
         folder.write_text("phi_certificate.json", json.dumps(_jsonable(cert.to_dict()), indent=1) + "\n")
+        folder.write_text("settling_certificate.json", json.dumps(_jsonable(settling_cert.to_dict()), indent=1) + "\n")
     folder.write_text("report.json", json.dumps(_jsonable(report), indent=1, default=str) + "\n")
     md = [f"# fxtsym verify: {scn.name} (partial: interrupted)", "",
           f"Interrupted during {stage} after {seconds:.1f} s; no verdict is given.", "",
@@ -412,6 +455,8 @@ def _markdown(r, rep) -> str:
           "the time to |x1| <= 0.01 instead.", ""]
     if r.get("practical"):
         L += _practical_markdown(r["practical"])
+    if r.get("fixed_time"):
+        L += [""] + _fixed_time_markdown(r["fixed_time"])
     L += [
           "## Paper audit, full details", "", markdown_table(eq), ""]
     return "\n".join(L)

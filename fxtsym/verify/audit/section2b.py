@@ -281,6 +281,13 @@ def check_25(ctx):
          f"The other pieces hold: T_e1 = 2/(beta_s(theta_x1 - 1)) is Lemma 2.2's T1 with k = beta_s, d = 0 ({ok_te1}); "
          f"a valid replacement is exponential convergence |x1(t)| <= exp(-beta_e mu_x1 (t - t0 - T_s - T_e1)) "
          f"(|tau(x)| >= mu|x| on |x| <= 1, see (8))")
+    ft = ctx.shared.get("fixed_time")
+    if ft is not None:
+        T = f"T_max = {ft['T_max']:.6g} s (finite)" if ft["T_max"] is not None else "no bound (its premises fail here)"
+        d += (f". Side by side: (25) = +oo for the paper's law; the fixed-time variant F1 (sigma = tau + kappa_x1 "
+              f"sign|x1|^a, kappa_x1 = {ft['kappa_x1']:g}, a = {ft['a_x1']:g}; fxtsym.quadrotor.fixed_time), Theorem F: "
+              f"{T} for these gains and disturbance bounds (settling certificate, "
+              f"{'accepted' if ft['accepted'] else 'not accepted'} by its independent checker)")
     st = "fails" if pos and ok_te1 else "unverifiable"
     return {"25": (st, d),
             "thm2.1b": (st, "Theorem 2.1 b): boundedness of x1, x2 holds (see (29)), but 'x1 becomes zero, x1 = 0, in a "
