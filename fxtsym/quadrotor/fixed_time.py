@@ -64,7 +64,7 @@ UNITS = {
     "x1_floor": "m, |e_p,i|^(a-1) in sigma' is evaluated at max(|e_p,i|, x1_floor) (F1.f, floating-point guard)",
 }
 #: defaults when a scenario has no [fixed_time] section
-DEFAULTS = {"kappa_x1": 0.3, "a_x1": 0.75, "x1_floor": 1e-6}
+DEFAULTS = {"kappa_x1": 0.2, "a_x1": 0.75, "x1_floor": 1e-6}
 
 
 def _r(id_, test, text, member):

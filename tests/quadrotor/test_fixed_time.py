@@ -69,7 +69,7 @@ def test_layout_and_defaults():
     names = [k for k, _ in lay["params"]]
     assert names[-3:] == ["kappa_x1", "a_x1", "x1_floor"] and "position_boundary" not in names
     vals = C.default_params(FTS)
-    assert vals["kappa_x1"] == [0.3] and vals["a_x1"] == [0.75] and vals["x1_floor"] == [1e-6]
+    assert vals["kappa_x1"] == [0.2] and vals["a_x1"] == [0.75] and vals["x1_floor"] == [1e-6]
     # the paper's and the practical variant's layouts are unchanged
     assert C.layout("paper") == {k: list(v) for k, v in C.LAYOUT.items()}
     assert "kappa_x1" not in [k for k, _ in C.layout("practical")["params"]]
