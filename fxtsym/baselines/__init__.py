@@ -7,8 +7,8 @@ A *controller module* provides the protocol the code generator and the simulator
 parameters, added to those of :mod:`fxtsym.quadrotor.rules`; :func:`param_rules`).  :func:`controller_for` picks the module
 of a scenario's ``[controller] variant``:
 
-* ``"paper"``, ``"practical"``: :mod:`fxtsym.quadrotor.controller` (the paper's law, and its
-  flight-ready variant);
+* ``"paper"``, ``"practical"``, ``"fixed_time"``: :mod:`fxtsym.quadrotor.controller` (the paper's law, its
+  flight-ready variant, and the fixed-time variant F1 of :mod:`fxtsym.quadrotor.fixed_time`);
 * ``"geometric"``: :mod:`.geometric`, Lee, Leok and McClamroch's SE(3) tracking controller (the paper's [25]);
 * further variants (baselines) are registered in :data:`BASELINES`.
 """

@@ -37,7 +37,10 @@ C structs in generated/ and the Python side agree by construction.
 
 Variants (the scenario's ``[controller] variant``): ``"paper"`` is the law above, exactly as the
 paper gives it (with the position law ``derived`` or ``paper44``); ``"practical"`` is the flight-ready
-variant of :mod:`.practical` (the same steps with the named deviations P1-P9).  The vector layout of
+variant of :mod:`.practical` (the same steps with the named deviations P1-P9); ``"fixed_time"`` is the
+fixed-time variant of :mod:`.fixed_time` (F1: sigma = tau + kappa_x1 sign|e|^a in (14), (20); its parameters
+``kappa_x1``, ``a_x1``, ``x1_floor`` are appended, and with ``[fixed_time] limits = "practical"`` the
+practical variant's parameters and P1-P9 too).  The vector layout of
 a scenario is :func:`layout_for`: the paper's :data:`LAYOUT`, plus the practical variant's
 parameters, plus the rotor geometry (:data:`ROTOR_PARAMS`) when the scenario has a
 ``[vehicle.rotors]`` section, plus, for the practical variant, the command field ``demand`` (the

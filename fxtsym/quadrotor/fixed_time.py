@@ -42,8 +42,12 @@ the sliding set (sigma'(x1) x1' = -beta sigma' sigma ~ |x1|^(2a - 1) there).  Th
 The price (stated, not hidden): off the sliding set, sigma'(x1) x1' is unbounded where x1 crosses 0 with
 x1' != 0 (the terminal-sliding-mode singularity; integrable in time, so x2 stays bounded, but u is not).
 In floating point the factor |x1|^(a - 1) is evaluated at max(|x1|, ``x1_floor``) (F1.f, a guard
-against 0^(a-1) = inf, not part of the continuous-time law), and u0 is clamped by the envelope as in
-the paper's variant; the sampled loop then chatters at a floor measured by ``bench/bench_fixed_time.py``.
+against 0^(a-1) = inf, not part of the continuous-time law; with a = 1/2 and a floor of 1e-9 m the 1 kHz
+loop diverged at the first zero crossing), and u0 is clamped by the envelope as in the paper's variant.
+The theorem assumes I-bar = I in (41): the lag of the filter (40) and of the attitude loop is outside it;
+against that lag a steep slope kappa a |x1|^(a-1) near 0 sets off limit cycles, which is what the
+defaults (:data:`DEFAULTS`, chosen by measurement, ``bench/bench_fixed_time.py``) trade against T_max,
+which grows like 1/(kappa_x1 (1 - a)).  The full argument is docs/fixed-time.md.
 """
 from __future__ import annotations
 
@@ -64,7 +68,7 @@ UNITS = {
     "x1_floor": "m, |e_p,i|^(a-1) in sigma' is evaluated at max(|e_p,i|, x1_floor) (F1.f, floating-point guard)",
 }
 #: defaults when a scenario has no [fixed_time] section
-DEFAULTS = {"kappa_x1": 0.2, "a_x1": 0.75, "x1_floor": 1e-6}
+DEFAULTS = {"kappa_x1": 0.1, "a_x1": 0.75, "x1_floor": 1e-6}
 
 
 def _r(id_, test, text, member):

@@ -479,8 +479,8 @@ def _fixed_time(r: _Reader, data, controller: Controller, vehicle: Vehicle, prac
     if name not in data and controller.variant != "fixed_time":
         return None
     s = r.section(name, (), optional=("kappa_x1", "a_x1", "x1_floor", "limits"), data={name: data.get(name, {})})
-    d = FixedTime()
-    vals = {k: r.number(s, name, k) if k in s else getattr(d, k) for k in ("kappa_x1", "a_x1", "x1_floor")}
+    from ..quadrotor.fixed_time import DEFAULTS
+    vals = {k: r.number(s, name, k) if k in s else DEFAULTS[k] for k in ("kappa_x1", "a_x1", "x1_floor")}
     default_limits = "practical" if (practical is not None and vehicle.rotors is not None) else "none"
     limits = r.choice(s, name, "limits", ("none", "practical")) if "limits" in s else default_limits
     if limits == "practical" and (practical is None or vehicle.rotors is None):

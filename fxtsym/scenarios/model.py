@@ -68,10 +68,11 @@ class Practical:
 
 @dataclass(frozen=True)
 class FixedTime:
-    """``[fixed_time]``: the fixed-time variant's surface term (F1 of :mod:`fxtsym.quadrotor.fixed_time`)."""
-    kappa_x1: float = 0.2       # m^(1-a)
-    a_x1: float = 0.75          # exponent, 1/2 <= a < 1
-    x1_floor: float = 1e-6      # m, |x1|^(a-1) held below it (F1.f)
+    """``[fixed_time]``: the fixed-time variant's surface term (F1 of :mod:`fxtsym.quadrotor.fixed_time`; the loader
+    fills a missing key from its ``DEFAULTS``)."""
+    kappa_x1: float             # m^(1-a)
+    a_x1: float                 # exponent, 1/2 <= a < 1
+    x1_floor: float             # m, |x1|^(a-1) held below it (F1.f)
     limits: str = "none"        # "none" | "practical" (P1-P9 on top)
 
 

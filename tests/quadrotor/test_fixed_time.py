@@ -69,7 +69,7 @@ def test_layout_and_defaults():
     names = [k for k, _ in lay["params"]]
     assert names[-3:] == ["kappa_x1", "a_x1", "x1_floor"] and "position_boundary" not in names
     vals = C.default_params(FTS)
-    assert vals["kappa_x1"] == [0.2] and vals["a_x1"] == [0.75] and vals["x1_floor"] == [1e-6]
+    assert vals["kappa_x1"] == [0.1] and vals["a_x1"] == [0.75] and vals["x1_floor"] == [1e-6]
     # the paper's and the practical variant's layouts are unchanged
     assert C.layout("paper") == {k: list(v) for k, v in C.LAYOUT.items()}
     assert "kappa_x1" not in [k for k, _ in C.layout("practical")["params"]]
@@ -100,3 +100,34 @@ def test_generated_fixed_time_controller_flies_the_paper_scenario(tmp_path):
     assert not m["diverged"] and np.all(r.status == 0)
     ep = np.linalg.norm(r.cmd("e_p"), axis=1)
     assert ep[r.t >= 1.5].max() < 0.02
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("prec", ["double", "float"])
+def test_generated_step_is_finite_for_hostile_finite_inputs(tmp_path, prec):
+    """slow: compiles the variant's C with the sanitizers (~20 s) and steps it on 400 hostile records.
+
+    Every finite input (errors at 0 and at the float/double range, where |e|^a and |e|^(a-1) are evaluated)
+    with the default parameters gives FXT_OK and a finite command and state."""
+    require_tool("gcc", "gcc")
+    from fxtsym.codegen import build as B
+    out = tmp_path / "generated"
+    generate(out, FT_PATH)
+    drv = B.Driver(B.compile_host(out, prec, tmp_path / f"asan_{prec}", sanitize=True), prec)
+    lay = C.layout_for(FTS)
+    P0 = np.array(C.params_vector(FTS), float)
+    n = sum(C.size(k, lay) for k in ("state", "setpoint", "meas"))
+    big = 1.7976931348623157e308 if prec == "double" else 3.4028234663852886e38
+    hostile = np.array([0.0, -0.0, 1e-30, -1e-30, 1e-6, -1e-6, 1.0, -1.0, 1e3, -1e3, 1e6, -1e6, big, -big])
+    rng = np.random.default_rng(21)
+    try:
+        for k in range(400):
+            v = rng.uniform(-3, 3, n) if k % 2 else rng.choice(hostile, n)
+            v[rng.integers(0, n, 4)] = rng.choice(hostile, 4)
+            rec = list(P0) + list(v) + [float(rng.uniform(1e-4, 0.05))]
+            if prec == "float":
+                rec = [float(np.float32(x)) for x in rec]
+            status, res = drv.call(6, rec)
+            assert status == 0 and all(math.isfinite(x) for x in res), (k, status)
+    finally:
+        drv.close()
