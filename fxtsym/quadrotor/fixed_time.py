@@ -91,14 +91,42 @@ def _is_sympy(B) -> bool:
 
 
 def sig_a(x, a, B=S.SYMPY):
-    """sign(x)|x|^a, the homogeneous term of (F1.14).  0 at x = 0."""
+    """sign(x)|x|^a, the homogeneous term of (F1.14).  0 at x = 0.
+
+    Parameters
+    ----------
+    x : SX or SymPy expression
+        The argument (a position error component).
+    a : float or SX
+        The exponent, 1/2 <= a < 1.
+    B : backend
+        :data:`fxtsym.core.scalar.SYMPY` (exact) or a CasADi backend (numerically safe).
+
+    Returns
+    -------
+    SX or SymPy expression
+    """
     return B.sign(x) * B.power(B.abs(x), a).value()
 
 
 def sig_a_slope(x, a, floor=0, B=S.SYMPY):
     """d/dx sign(x)|x|^a = a |x|^(a - 1) (F1.11), with |x| floored at ``floor`` in CasADi (F1.f).
 
-    SymPy: the exact a |x|^(a - 1) (``floor`` ignored; infinite at 0)."""
+    Parameters
+    ----------
+    x : SX or SymPy expression
+        The argument.
+    a : float or SX
+        The exponent, 1/2 <= a < 1.
+    floor : float or SX
+        CasADi only: |x| is replaced by max(|x|, floor) (m); SymPy gives the exact a |x|^(a - 1), infinite at 0.
+    B : backend
+        :data:`fxtsym.core.scalar.SYMPY` or a CasADi backend.
+
+    Returns
+    -------
+    SX or SymPy expression
+    """
     if _is_sympy(B):
         return a * sp.Abs(x) ** (a - 1)
     import casadi as ca
@@ -106,20 +134,71 @@ def sig_a_slope(x, a, floor=0, B=S.SYMPY):
 
 
 def sigma(x, lam, kappa, a, B=S.SYMPY):
-    """sigma(x1) = tau(x1, lambda_x1) + kappa_x1 sign(x1)|x1|^a, (F1.14)."""
+    """sigma(x1) = tau(x1, lambda_x1) + kappa_x1 sign(x1)|x1|^a, (F1.14).
+
+    Parameters
+    ----------
+    x : SX or SymPy expression
+        The position error component x1.
+    lam : float or SX
+        lambda_x1 of (5).
+    kappa : float or SX
+        kappa_x1 > 0.
+    a : float or SX
+        The exponent, 1/2 <= a < 1.
+    B : backend
+        :data:`fxtsym.core.scalar.SYMPY` or a CasADi backend.
+
+    Returns
+    -------
+    SX or SymPy expression
+    """
     return S.tau(x, lam, B) + kappa * sig_a(x, a, B)
 
 
 def sigma_slope(x, lam, kappa, a, floor=0, B=S.SYMPY):
-    """sigma'(x1) = phi_lambda(x1) + kappa_x1 a |x1|^(a - 1), (F1.11)."""
+    """sigma'(x1) = phi_lambda(x1) + kappa_x1 a |x1|^(a - 1), (F1.11).
+
+    Parameters
+    ----------
+    x : SX or SymPy expression
+        The position error component x1.
+    lam : float or SX
+        lambda_x1 of (5), (11).
+    kappa : float or SX
+        kappa_x1 > 0.
+    a : float or SX
+        The exponent, 1/2 <= a < 1.
+    floor : float or SX
+        The guard of :func:`sig_a_slope` (F1.f).
+    B : backend
+        :data:`fxtsym.core.scalar.SYMPY` or a CasADi backend.
+
+    Returns
+    -------
+    SX or SymPy expression
+    """
     return S.phi(x, lam, B) + kappa * sig_a_slope(x, a, floor, B)
 
 
 def shaping(P, B, limits: bool = False) -> Shaping:
     """The substitution F1 in (14), (20) as a :class:`fxtsym.core.general.Shaping`, from the parameter fields ``P``.
 
-    ``limits``: the flight-ready P1-P3 of :mod:`.practical` on top (e_p -> ebar inside sigma, the boundary
-    layer on sign(s), h capped); False is (F1.20) exactly."""
+    Parameters
+    ----------
+    P : dict
+        The parameter fields (:func:`fxtsym.quadrotor.controller.unpack`): lambda_x1, kappa_x1, a_x1, x1_floor and,
+        with ``limits``, the practical variant's error_linear, error_margin, position_boundary, s_cap.
+    B : backend
+        A CasADi backend.
+    limits : bool
+        True: the flight-ready P1-P3 of :mod:`.practical` on top (e_p -> ebar inside sigma, the boundary layer on
+        sign(s), h capped); False: (F1.20) exactly.
+
+    Returns
+    -------
+    fxtsym.core.general.Shaping
+    """
     import casadi as ca
     lam, kap, a, fl = P["lambda_x1"], P["kappa_x1"], P["a_x1"], P["x1_floor"]
     if not limits:

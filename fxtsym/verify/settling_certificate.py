@@ -61,7 +61,20 @@ def _h_box(lo: float, hi: float, lam: arb) -> arb:
 def mu_lower_bound(lam_s: float, n_boxes: int = 256, eps0: float = 1e-3) -> dict:
     """A proved lower bound of min_{0 < s <= 1} s^(lambda_s tanh(s^2)), with its boxes (module docstring, item 1).
 
-    Boxes are geometric near 0 and uniform elsewhere; each box's lower end of the enclosure is kept."""
+    Parameters
+    ----------
+    lam_s : float
+        lambda_s of (21).
+    n_boxes : int
+        Boxes on [eps0, 1], geometrically spaced.
+    eps0 : float
+        The end of the near-0 lemma's interval (<= e^(-1/2)).
+
+    Returns
+    -------
+    dict
+        ``eps0``, ``boxes`` ([lo, hi, lower bound of h on it]), ``near0_lower``, ``mu_lo`` (their minimum).
+    """
     with arb_precision(_PREC):
         lam = arb(lam_s)
         ends = [eps0 * (1.0 / eps0) ** (k / n_boxes) for k in range(n_boxes)] + [1.0]
@@ -158,8 +171,19 @@ def _axis(axis, k_s, delta_s, pg, kappa, a) -> AxisSettling:
 def certify_settling(scn, bounds: dict | None = None, phi_cert=None) -> SettlingCertificate:
     """The settling certificate of a scenario's fixed-time variant (its ``[fixed_time]`` values, or the defaults).
 
-    ``bounds``: :func:`fxtsym.verify.gains.disturbance_bounds` of the scenario (computed if None);
-    ``phi_cert``: the phi certificate for lambda_x1 (:func:`fxtsym.verify.certificate.certify_phi`, computed if None)."""
+    Parameters
+    ----------
+    scn : fxtsym.scenarios.model.Scenario
+        The scenario (its gains, its disturbances, its [fixed_time] values or the defaults).
+    bounds : dict, optional
+        :func:`fxtsym.verify.gains.disturbance_bounds` of the scenario (computed if None).
+    phi_cert : PhiCertificate, optional
+        The phi certificate for lambda_x1 (:func:`fxtsym.verify.certificate.certify_phi`, computed if None).
+
+    Returns
+    -------
+    SettlingCertificate
+    """
     from ..quadrotor.fixed_time import DEFAULTS
     if bounds is None:
         from .gains import disturbance_bounds

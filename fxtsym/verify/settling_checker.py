@@ -15,7 +15,8 @@ only if every stated bound is a bound:
 * phi_lambda_x1 > 0: a phi certificate for the same lambda_x1 that :func:`fxtsym.verify.checker.check_certificate`
   accepts.
 
-Standard library and python-flint only (and :mod:`.checker`).  :func:`check_settling_certificate` returns True or
+Standard library and python-flint only (and :mod:`.checker`), so that ``verify/check_settling_certificate.py``
+can load it by file path without the rest of fxtsym.  :func:`check_settling_certificate` returns True or
 False (never raises on bad data); :func:`settling_failures` says why.
 """
 from __future__ import annotations
@@ -24,7 +25,10 @@ import math
 
 from flint import arb, ctx
 
-from . import checker as _phi_checker
+try:
+    from . import checker as _phi_checker
+except ImportError:                 # loaded by file path (verify/check_settling_certificate.py), checker.py beside it
+    import fxt_standalone_checker as _phi_checker
 
 __all__ = ["check_settling_certificate", "settling_failures"]
 
@@ -117,7 +121,19 @@ def _axis(d: dict, out: list) -> float | None:
 
 
 def settling_failures(cert: dict, phi_cert: dict | None) -> list:
-    """The reasons a settling certificate is not accepted (empty: accepted)."""
+    """The reasons a settling certificate is not accepted (empty: accepted).
+
+    Parameters
+    ----------
+    cert : dict
+        The certificate's JSON form (``settling_certificate.json``).
+    phi_cert : dict or None
+        The phi certificate for its lambda_x1 (``phi_certificate.json``); None fails the premise phi > 0.
+
+    Returns
+    -------
+    list of str
+    """
     out: list = []
     old = ctx.prec
     ctx.prec = _BITS
@@ -151,5 +167,17 @@ def settling_failures(cert: dict, phi_cert: dict | None) -> list:
 
 
 def check_settling_certificate(cert: dict, phi_cert: dict | None) -> bool:
-    """True iff every claim of the settling certificate ``cert`` (its dict form) is re-proved (module docstring)."""
+    """True iff every claim of the settling certificate is re-proved (module docstring).
+
+    Parameters
+    ----------
+    cert : dict
+        The certificate's JSON form.
+    phi_cert : dict or None
+        The phi certificate for its lambda_x1.
+
+    Returns
+    -------
+    bool
+    """
     return not settling_failures(cert, phi_cert)

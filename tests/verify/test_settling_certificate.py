@@ -110,3 +110,20 @@ def test_violated_premises_give_no_bound():
     c = certify_settling(scn, phi_cert=certify_phi(3.0, with_min=False))
     assert not c.proved and c.T_max is None
     assert not c.axes[1].premises["k_s mu_lo > delta_s (23)"]
+
+
+def test_standalone_script_needs_only_flint(good, tmp_path):
+    """verify/check_settling_certificate.py in isolated mode (no fxtsym on the path): 0 accepted, 1 tampered."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    d, p = good
+    script = Path(__file__).resolve().parents[2] / "verify" / "check_settling_certificate.py"
+    (tmp_path / "s.json").write_text(json.dumps(d))
+    (tmp_path / "p.json").write_text(json.dumps(p))
+    (tmp_path / "bad.json").write_text(json.dumps(_tamper(d, CASES["T_s,max below (24)"])))
+    run = [sys.executable, "-I", str(script)]
+    ok = subprocess.run(run + [str(tmp_path / "s.json"), str(tmp_path / "p.json")], capture_output=True, text=True)
+    assert ok.returncode == 0 and "accepted" in ok.stdout, ok.stderr
+    bad = subprocess.run(run + [str(tmp_path / "bad.json"), str(tmp_path / "p.json")], capture_output=True, text=True)
+    assert bad.returncode == 1 and "T_s,max" in bad.stderr
