@@ -18,6 +18,9 @@ direction; the settling time to a threshold is the time after which |e_p| stays 
    1 and 10 kHz (a log grid 0.5 .. 100 m).
 5. The rotor vehicle: the variant with the flight-ready limits against the flight-ready variant: time to 5 cm and
    RMS |e_p| after 3 s under the paper's disturbances from the shipped initial condition, and from e0 = 0.1 .. 10 m.
+6. The rotor vehicle: the region R in which T_max can hold (:mod:`fxtsym.verify.fixed_time_region`, derived from the
+   rotors' limits), on the paper's trajectory and on hover; flights from inside and outside it, with and without
+   the boundary layer P1.
 """
 from __future__ import annotations
 
@@ -173,6 +176,46 @@ def rotor(variants, rows, e0s):
         print(f"   e0 = {e0:g} m: " + ";  ".join(cells), flush=True)
 
 
+def region_flights(tmp, rows):
+    """Item 6: the region R of :func:`fxtsym.verify.fixed_time_region.fixed_time_region`, flown from inside and outside."""
+    from fxtsym.quadrotor import controller as C
+    from fxtsym.verify.fixed_time_region import fixed_time_region
+    print("\n6. rotor vehicle, the region R where T_max can hold (fxtsym verify); max |e_p| after T_max (20 s flights, "
+          "e_p'(0) = 0), with the boundary layer P1 (eps 0.1 m/s, flight-ready) and without it (eps 1e-4: sign(s))")
+    for label, traj in (("paper's trajectory", None), ("hover", ["0", "0", "1"])):
+        d = tomllib.loads(ROTOR.read_text())
+        d["controller"], d["name"] = {"variant": "fixed_time"}, "paper_vehicle_fixed_time_region"
+        if traj:
+            d["trajectory"]["p_d"] = traj
+        p = tmp / f"region_{len(rows)}.toml"
+        p.write_text(dump_toml(d))
+        scn, art = _gen(p, tmp)
+        reg = fixed_time_region(scn)
+        r = reg["r"]
+        T_max = certified(scn)
+        print(f"   {label}: {reg['statement']}")
+        sig = scn.signals()(np.array([0.0]))
+        p0 = np.array([float(x.subs(S.T, 0)) for x in scn.reference()[0]])
+        v0 = sig["v_d"][:, 0] - sig["d1"][:, 0]
+        for eps in (0.1, 1e-4):
+            vals = C.default_params(scn)
+            vals["position_boundary"] = [eps]
+            P = [x for k, _ in C.layout_for(scn)["params"] for x in vals[k]]
+            cells = []
+            for e0 in (0.5 * r, r, 10 * r, 100 * r):
+                sc = dataclasses.replace(scn, initial=dataclasses.replace(
+                    scn.initial, p=tuple(p0 + e0 * DIRECTIONS[0]), v=tuple(v0)),
+                    simulation=dataclasses.replace(scn.simulation, duration=20.0))
+                res = simulate(sc, art, backend="c", params=P)
+                ep = np.linalg.norm(res.cmd("e_p"), axis=1)
+                last = math.inf if res.diverged else float(ep[res.t >= T_max].max())
+                rows.append(dict(item="region", trajectory=label, r=r, eps=eps, e0_axis=e0 / math.sqrt(3),
+                                 inside=bool(e0 / math.sqrt(3) <= r), max_after_T_max=last))
+                cells.append(f"|e_i| {e0 / math.sqrt(3) * 1e3:.3g} mm ({'in' if e0 / math.sqrt(3) <= r else 'out'}): "
+                             f"{last * 1e3:.2f} mm")
+            print(f"      eps = {eps:g}: " + "; ".join(cells), flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None)
@@ -193,6 +236,7 @@ def main(argv=None):
     rot = {"fixed_time": _gen(_variant_file(ROTOR, "fixed_time", "paper_vehicle_fixed_time", tmp), tmp),
            "practical": _gen(ROTOR, tmp)}
     rotor(rot, rows, [0.1, 0.3, 1.0, 3.0, 10.0] if not a.quick else [0.3, 3.0])
+    region_flights(tmp, rows)
     print(f"\n({time.perf_counter() - t0:.0f} s)")
     if a.out is not None:
         a.out.mkdir(parents=True, exist_ok=True)

@@ -225,9 +225,14 @@ def _fixed_time_section(scn, bounds, certs):
     fails = settling_failures(d, json.loads(json.dumps(_jsonable(phi_x1.to_dict())))) if sc.proved else []
     axes = [dict(axis=a.axis, delta_s=a.delta_s, mu_lo=a.mu["mu_lo"], T_s_max=a.T_s_max, beta_s=a.beta_s,
                  T_slide=a.T_slide, T_max=a.T_max, premises=a.premises) for a in sc.axes]
+    region = None
+    if scn.vehicle.rotors is not None and scn.practical is not None:
+        from .fixed_time_region import fixed_time_region
+        region = fixed_time_region(scn, bounds)
     return {"proved": sc.proved, "accepted": bool(sc.proved and not fails), "checker_failures": fails,
             "T_max": sc.T_max, "kappa_x1": sc.axes[0].kappa_x1, "a_x1": sc.axes[0].a_x1, "axes": axes,
-            "variant_flown": getattr(scn.controller, "variant", "paper") == "fixed_time"}, sc
+            "variant_flown": getattr(scn.controller, "variant", "paper") == "fixed_time",
+            **({"rotor_region": region} if region is not None else {})}, sc
 
 
 def _fixed_time_markdown(ft) -> list:
@@ -244,6 +249,10 @@ def _fixed_time_markdown(ft) -> list:
     for a in ft["axes"]:
         L.append(f"| {a['axis']} | {_f(a['delta_s'])} | {_f(a['mu_lo'])} | {_f(a['T_s_max'])} s | {_f(a['beta_s'])} | "
                  f"{_f(a['T_slide'])} s | {_f(a['T_max'])} s |")
+    reg = ft.get("rotor_region")
+    if reg is not None:
+        L += ["", f"On this vehicle's rotors (`fxtsym.verify.fixed_time_region`, derived from the collective and tilt "
+                  f"limits): {reg['statement']}; assumed: {reg['assumptions']}."]
     return L + [""]
 
 

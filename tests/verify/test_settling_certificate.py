@@ -127,3 +127,20 @@ def test_standalone_script_needs_only_flint(good, tmp_path):
     assert ok.returncode == 0 and "accepted" in ok.stdout, ok.stderr
     bad = subprocess.run(run + [str(tmp_path / "bad.json"), str(tmp_path / "p.json")], capture_output=True, text=True)
     assert bad.returncode == 1 and "T_s,max" in bad.stderr
+
+
+def test_rotor_region_is_derived_from_the_limits():
+    """The region where T_max can hold on the rotor vehicle: nonempty, and it shrinks when the thrust range does."""
+    import dataclasses
+    import tomllib
+    from fxtsym.verify.fixed_time_region import fixed_time_region
+    d = tomllib.loads(S.shipped("paper_vehicle_practical").read_text())
+    d["controller"] = {"variant": "fixed_time"}
+    d["trajectory"]["p_d"] = ["0", "0", "1"]
+    scn = S.from_dict(d)
+    reg = fixed_time_region(scn)
+    assert 1e-3 <= reg["r"] <= 0.1 and reg["S"] > 0 and "invariant" in reg["statement"]
+    weak = dataclasses.replace(scn, practical=dataclasses.replace(scn.practical, max_tilt_deg=5.0))
+    assert fixed_time_region(weak)["r"] < reg["r"]
+    none = dataclasses.replace(scn, practical=dataclasses.replace(scn.practical, max_tilt_deg=0.5))
+    assert fixed_time_region(none)["r"] == 0.0 and "empty" in fixed_time_region(none)["statement"]
