@@ -118,7 +118,8 @@ def fixed_time_region(scn, bounds: dict | None = None, horizon: float | None = N
            "kappa_x1": kappa, "a_x1": a, "x1_floor": floor}
     out["statement"] = (
         f"R = {{|e_p,i| <= {out['r']:.4g} m, |s_i| <= {out['S']:.4g} m/s}}: invariant, and P2-P4 inactive in it with "
-        f"sign(s) (no boundary layer), so Theorem F's T_max holds from every state in R" if best else
+        f"sign(s) (no boundary layer), so with the attitude tracked (I-bar = I) Theorem F's T_max holds from every "
+        f"state in R" if best else
         "empty: on no |e_p,i| <= r (r >= 1 mm) does the demand bound fit the collective and tilt limits P4 "
         "(sup|a_d| of the reference and the bound of sigma' x1' through x1_floor take the margin)")
     out["assumptions"] = ("the attitude tracked (I-bar = I; P5-P9, the wrench limit P8 inactive), e_p' known, "

@@ -131,3 +131,32 @@ def test_generated_step_is_finite_for_hostile_finite_inputs(tmp_path, prec):
             assert status == 0 and all(math.isfinite(x) for x in res), (k, status)
     finally:
         drv.close()
+
+
+@pytest.mark.slow
+@pytest.mark.qemu
+def test_fixed_time_float_build_runs_on_the_m4f_like_the_host(tmp_path):
+    """slow: builds the variant's float library for the Cortex-M4F (single precision only) and steps it on QEMU
+    against the host float build (~30 s)."""
+    from fxtsym.codegen import build as B
+    require_tool("arm-none-eabi-gcc", "gcc-arm-none-eabi")
+    require_tool("qemu-system-arm", "qemu-system-arm")
+    out = tmp_path / "generated"
+    generate(out, FT_PATH)
+    B.check_single_precision(B.compile_m4f_objects(out, tmp_path / "objs"))
+    elf = B.compile_m4f(out, tmp_path / "driver.elf")
+    host = B.compile_host(out, "float", tmp_path / "host_float")
+    lay = C.layout_for(FTS)
+    P0 = [float(np.float32(x)) for x in C.params_vector(FTS)]
+    n = sum(C.size(k, lay) for k in ("state", "setpoint", "meas"))
+    rng = np.random.default_rng(5)
+    recs = []
+    for k in range(60):
+        v = rng.uniform(-2, 2, n)
+        v[rng.integers(0, n)] = 0.0                   # an error component at 0: |e|^a and its floored slope
+        recs.append((6, P0 + [float(np.float32(x)) for x in v] + [1e-3]))
+    q = B.run_batch(lambda f: B.run_qemu(elf, [str(f)]), recs, "float", tmp_path / "q")
+    h = B.run_batch(host, recs, "float", tmp_path / "h")
+    for (sq, oq), (sh, oh) in zip(q, h):
+        assert sq == sh == 0
+        assert np.allclose(oq, oh, rtol=1e-3, atol=1e-4)
