@@ -25,6 +25,8 @@ proof in docs/fixed-time.md; the certificate proves the numbers.
 """
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -75,6 +77,12 @@ def mu_lower_bound(lam_s: float, n_boxes: int = 256, eps0: float = 1e-3) -> dict
     dict
         ``eps0``, ``boxes`` ([lo, hi, lower bound of h on it]), ``near0_lower``, ``mu_lo`` (their minimum).
     """
+    return copy.deepcopy(_mu_lower_bound(float(lam_s), int(n_boxes), float(eps0)))
+
+
+@functools.lru_cache(maxsize=16)
+def _mu_lower_bound(lam_s: float, n_boxes: int, eps0: float) -> dict:
+    """The cached computation of :func:`mu_lower_bound`."""
     with arb_precision(_PREC):
         lam = arb(lam_s)
         ends = [eps0 * (1.0 / eps0) ** (k / n_boxes) for k in range(n_boxes)] + [1.0]
