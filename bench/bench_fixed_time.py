@@ -1,4 +1,4 @@
-"""The fixed-time variant's targets (issue 21), measured through generated code; the certified T_max beside them.
+"""The fixed-time variant's targets, measured through generated code; the certified T_max beside them.
 
     .venv/bin/python bench/bench_fixed_time.py [--out DIR] [--quick]
 
