@@ -2,7 +2,10 @@
 
 Writes ``OUT/report.md`` (summary table at the top), ``OUT/report.json`` and
 ``OUT/phi_certificate.json`` (the full phi certificate, re-checkable with
-:func:`fxtsym.verify.checker.check_certificate`).  Three parts:
+:func:`fxtsym.verify.checker.check_certificate`).  Three parts, and the flight prediction
+(:mod:`fxtsym.verify.flight_margin`: the hover loop linearised, its eigenvalues and its margins in the
+motor lag and the control rate; a :class:`~fxtsym.verify.flight_margin.FlightWarning` when it is
+predicted unstable or outside a margin -- a warning, not a failure: the exit status is unchanged):
 
 1. the paper audit (:mod:`fxtsym.verify.audit`): every equation (1)-(53) and every constant/claim,
    each holds / corrected / fails / unverifiable with what was computed;
@@ -294,6 +297,10 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
         stage = "the settling certificate of the fixed-time variant"
         fixed_time, settling_cert = _fixed_time_section(scn, bounds, certs)
         done["fixed_time"] = fixed_time
+        stage = "the flight prediction"
+        from .flight_margin import report_section
+        flight = report_section(scn)
+        done["flight_prediction"] = flight
         stage = "the paper audit"
         ctx = AuditContext(lam=lam, phi_cert=cert, design=design, examples=_examples(scn, bounds))
         ctx.shared["fixed_time"] = fixed_time
@@ -333,10 +340,16 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
         "audit_counts": counts(equations),
         **({"practical": practical} if practical is not None else {}),
         "fixed_time": fixed_time,
+        "flight_prediction": flight,
         "exit_status": 0 if not failures else 1,
         "failures": failures,
     }
     res = VerifyResult(report=report, failures=failures)
+    if flight["warnings"]:
+        import warnings
+        from .flight_margin import FlightWarning
+        for w in flight["warnings"]:
+            warnings.warn(FlightWarning(w), stacklevel=2)
     res.seconds = time.perf_counter() - t0
     report["seconds"] = res.seconds
     report["audit_timings_s"] = ctx.timings
@@ -352,10 +365,10 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
 
 def _write_partial(folder, scn, lam, stage, done, seconds):
     """What an interrupted verify finished: report.json (partial), phi_certificate.json, a short report.md."""
-    finished = [k for k in ("phi_certificate", "phi", "gains") if k in done]
+    finished = [k for k in ("phi_certificate", "phi", "gains", "flight_prediction") if k in done]
     report = {"partial": True, "interrupted_during": stage, "finished": finished, "lambda": lam,
               "scenario": {"name": scn.name, "file": scn.source}, "seconds": seconds}
-    for k in ("phi", "gains", "settling_times", "disturbance_bounds"):
+    for k in ("phi", "gains", "settling_times", "disturbance_bounds", "flight_prediction"):
         if k in done:
             report[k] = done[k]
     if "phi_certificate" in done:
@@ -424,6 +437,7 @@ def _markdown(r, rep) -> str:
          f"{phi['window'][1]:.10g}); lambda = {phi['lambda']:g} {'inside' if phi['admissible'] else '**outside**'} |",
          f"| scenario checks relied on | {held}/{len(g)} held |",
          f"| disturbance bounds | {_cell(r['disturbance_bounds']['method'])} |",
+         f"| flight prediction at hover | {_flight_cell(r['flight_prediction'])} |",
          f"| exit status | {r['exit_status']}" + (": " + _cell("; ".join(rel_fail)) if rel_fail else "") + " |", "",
          "## Paper audit, one line per entry", "",
          "| id | status | summary |", "|---|---|---|"]
@@ -466,9 +480,19 @@ def _markdown(r, rep) -> str:
         L += _practical_markdown(r["practical"])
     if r.get("fixed_time"):
         L += [""] + _fixed_time_markdown(r["fixed_time"])
+    from .flight_margin import markdown as flight_markdown
+    L += flight_markdown(r["flight_prediction"])
     L += [
           "## Paper audit, full details", "", markdown_table(eq), ""]
     return "\n".join(L)
+
+
+def _flight_cell(fp) -> str:
+    if not fp["applicable"]:
+        return "not predicted: " + _cell(_short(fp["reason"]))
+    head = "stable" if fp["stable"] else "**UNSTABLE**"
+    return (f"{head} (spectral radius {fp['spectral_radius']:.5f})"
+            + (": " + _cell("; ".join(fp["warnings"])) if fp["warnings"] else ""))
 
 
 def summary_line(res: VerifyResult) -> str:
