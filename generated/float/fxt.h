@@ -44,7 +44,7 @@ extern "C" {
 #define FXT_SCENARIO "paper_section4"          /**< scenario the defaults of fxt_quav_params_default come from */
 #define FXT_SCENARIO_paper_section4 1
 #define FXT_LAW "derived"                    /**< position law built into fxt_quav_step */
-#define FXT_SOURCE_SHA256 "64567ca5d3aa8df52aa3eba6ce622297addefed8021351c4bb0ee23d9ef95771" /**< sha256 of the fxtsym sources (see manifest.json) */
+#define FXT_SOURCE_SHA256 "0c75cb9a98d23d17ba0625ebc079a2a0de219de6dae3390d6a41ec4faad5b673" /**< sha256 of the fxtsym sources (see manifest.json) */
 #define FXT_QUAV_CONTROL_RATE_HZ 1.0e+03F /**< the scenario's control rate; dt = 1/rate (s) */
 
 /* ------------------------------------------------------------------ status codes */
