@@ -85,8 +85,10 @@ def fixed_time_region(scn, bounds: dict | None = None, horizon: float | None = N
     H = horizon if horizon is not None else (bounds or {}).get("horizon", scn.simulation.duration)
     a_d = scn.reference()[2]
     ad = [sup_abs(sp.sympify(e), T, H).upper if sp.sympify(e).free_symbols else abs(float(e)) for e in a_d]
-    lo, hi = collective_range({"rotor_thrust_min": v.rotors.thrust_min, "rotor_thrust_max": v.rotors.thrust_max,
-                               "thrust_headroom": pr.thrust_headroom})
+    import casadi as ca
+    from ..quadrotor.controller import default_params
+    vals = default_params(scn)
+    lo, hi = (float(x) for x in collective_range({k: (ca.DM(x) if len(x) > 1 else x[0]) for k, x in vals.items()}))
     best = None
     with arb_precision(96):
         T1 = arb(1).tanh()
