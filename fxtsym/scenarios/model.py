@@ -57,7 +57,7 @@ class Vehicle:
 @dataclass(frozen=True)
 class Controller:
     """``[controller]``: which controller the scenario uses."""
-    variant: str = "paper"      # "paper" | "practical" | "geometric"
+    variant: str = "paper"      # "paper" | "practical" | "fixed_time" | "geometric"
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,16 @@ class Practical:
     attitude_s_margin: float = 1.0        # rad/s
     integral_gain: float = 0.0            # 1/s (P10; 0: off)
     integral_limit: float = 0.0           # m/s^2 (P10): bound of the integral's acceleration contribution
+
+
+@dataclass(frozen=True)
+class FixedTime:
+    """``[fixed_time]``: the fixed-time variant's surface term (F1 of :mod:`fxtsym.quadrotor.fixed_time`; the loader
+    fills a missing key from its ``DEFAULTS``)."""
+    kappa_x1: float             # m^(1-a)
+    a_x1: float                 # exponent, 1/2 <= a < 1
+    x1_floor: float             # m, |x1|^(a-1) held below it (F1.f)
+    limits: str = "none"        # "none" | "practical" (P1-P9 on top)
 
 
 @dataclass(frozen=True)
@@ -186,10 +196,23 @@ class Scenario:
     controller: Controller = Controller()
     practical: Practical | None = None
     geometric: Geometric | None = None
+    fixed_time: FixedTime | None = None
 
     def to_toml(self, comments=None, header: str = "") -> str:
-        """The scenario as TOML text (:func:`fxtsym.scenarios.writer.to_toml`): comments[(section, key)] beside
-        each value; load(to_toml(s)) == s but for ``source``."""
+        """The scenario as TOML text (:func:`fxtsym.scenarios.writer.to_toml`); load(to_toml(s)) == s but for ``source``.
+
+        Parameters
+        ----------
+        comments : dict, optional
+            {(section, key): text} written beside each value (section as in the file, e.g. ``"vehicle.rotors"``;
+            key ``""``: under the table's header).
+        header : str
+            Lines written as comments at the top of the file.
+
+        Returns
+        -------
+        str
+        """
         from .writer import to_toml
         return to_toml(self, comments, header)
 

@@ -20,7 +20,7 @@ from fxtsym.scenarios.vehicles import load_vehicle, preset_names
 def _design(preset, **req):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return design(load_vehicle(preset), Requirements(**req), name=f"{preset}_designed")
+        return design(load_vehicle(preset), Requirements(**req), name=f"{preset}_designed", predict=False)
 
 
 def _mu(lam):
@@ -32,7 +32,9 @@ def _mu(lam):
 
 @pytest.mark.parametrize("preset", preset_names())
 def test_every_preset_designs_and_reads_back(preset, tmp_path):
-    d = _design(preset)
+    # the firmware's Crazyflie 2.1 (THRUST_MAX 0.12 N per motor) has the thrust margin for +-20% of mass, not 30%
+    # (its design with 0.3 is refused by 0.06%: the test of refusals below; its shipped scenario uses 0.2)
+    d = _design(preset, **({"mass_error": 0.2} if preset == "crazyflie21" else {}))
     f = tmp_path / "s.toml"
     f.write_text(d.to_toml(header="test"))
     with warnings.catch_warnings():
@@ -67,7 +69,7 @@ def test_K_s_meets_23_against_an_independent_mu():
 
 
 def test_gamma_from_the_crazyflie_lag():
-    # the issue: the Crazyflie's 72 ms lag needs gamma ~ 5 rad/s instead of 15
+    # hand tuning found that the Crazyflie's 72 ms lag needs gamma ~ 5 rad/s instead of 15
     g = _design("crazyflie").scenario.attitude.gamma
     assert g == pytest.approx(math.tan(math.radians(20.0)) / 0.072, rel=1e-12)
     assert 4.0 < g < 6.0
@@ -95,6 +97,12 @@ def test_a_torque_beyond_the_authority_is_refused_by_how_much():
     assert f"exceeds it by {0.02 - min(auth['x'], auth['y']):.4g} N m" in msg
 
 
+def test_the_firmware_crazyflie_lacks_the_margin_for_30_percent_of_mass():
+    # 5% of g + 0.3 g = 3.4335 m/s^2 against the vertical margin of its collective range
+    with pytest.raises(DesignError, match="force \\+ mass error x g = 3.433 m/s\\^2 cannot be met"):
+        _design("crazyflie21")
+
+
 def test_a_force_beyond_the_thrust_margin_is_refused():
     with pytest.raises(DesignError, match="force \\+ mass error x g = .* cannot be met"):
         _design("paper_vehicle", force=4.0)
@@ -114,3 +122,14 @@ def test_wind_on_rotor_drag_raises_K_s():
 def test_bad_requirements_are_named(bad):
     with pytest.raises(Exception, match="requirement " + next(iter(bad))):
         Requirements(**bad)
+
+
+def test_the_crazyflie_design_is_predicted_to_fly_with_its_lag():
+    """fxtsym verify's flight prediction of the designed loop (linearised about hover, ZOH, the 72 ms lag)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        d = design(load_vehicle("crazyflie"), name="cf")
+    p = d.prediction
+    assert p.stable and p.spectral_radius < 1
+    assert p.largest_stable_lag > 0.072 and p.lowest_stable_rate < 500.0
+    assert "largest stable motor lag" in d.prediction_lines[0]
