@@ -36,7 +36,7 @@ OPTIONAL_KINDS = ("rotor_command",)
 RECORD, RECORD_VALID = "checked_params", "checked_params_valid"
 
 #: template files shipped in fxtsym/codegen/templates
-TEMPLATE_NAMES = ("fxt.h.in", "fxt.c.in", "README.md.in")
+TEMPLATE_NAMES = ("fxt.h.in", "fxt.c.in", "fxt_fmath.c.in", "README.md.in")
 
 
 def template_files() -> list:

@@ -5,9 +5,10 @@ CasADi evaluates every Function in double precision, even one built with the flo
 than rounding wherever a float intermediate overflows or underflows that a double one does
 not.  :func:`eval_f32` is the reference the float C must match: it runs the Function's own
 instruction list (the same operations, operands and order that CasADi's code generator
-prints, one C statement per instruction) with NumPy float32 arithmetic and calls the C
-library's single-precision functions (``tanhf``, ``expf``, ... through ctypes, the same ones
-the host build links), constants rounded to float as :func:`fxtsym.codegen.emit.float_literal`
+prints, one C statement per instruction) with NumPy float32 arithmetic, the kernels' own
+``exp``, ``expm1`` and ``log`` (:mod:`.fmath`, bit for bit) and the C library's other
+single-precision functions (``tanhf``, ``sinf``, ... through ctypes, the same ones the host
+build links), constants rounded to float as :func:`fxtsym.codegen.emit.float_literal`
 does.  Host float C and this emulation then agree bit for bit (tests check it), which proves
 that the post-processing of :mod:`fxtsym.codegen.emit` preserved the semantics.
 """
@@ -19,6 +20,8 @@ import functools
 
 import casadi as ca
 import numpy as np
+
+from . import fmath
 
 __all__ = ["eval_f32"]
 
@@ -67,7 +70,8 @@ _UNARY = {
     ca.OP_SIGN: lambda a: _b(np.where(a < 0, -_ONE, np.where(a > 0, _ONE, a))),
     ca.OP_NOT: lambda a: _b(a == 0),
     ca.OP_SQRT: np.sqrt,          # correctly rounded, as sqrtf / vsqrt.f32
-    ca.OP_EXP: _c1("expf"), ca.OP_LOG: _c1("logf"), ca.OP_TANH: _c1("tanhf"), ca.OP_EXPM1: _c1("expm1f"),
+    # exp, log, expm1: the float kernels' own functions (fmath), bit for bit; the others: the C library's
+    ca.OP_EXP: fmath.expf, ca.OP_LOG: fmath.logf, ca.OP_TANH: _c1("tanhf"), ca.OP_EXPM1: fmath.expm1f,
     ca.OP_SIN: _c1("sinf"), ca.OP_COS: _c1("cosf"), ca.OP_TAN: _c1("tanf"), ca.OP_ASIN: _c1("asinf"),
     ca.OP_ACOS: _c1("acosf"), ca.OP_ATAN: _c1("atanf"), ca.OP_SINH: _c1("sinhf"), ca.OP_COSH: _c1("coshf"),
     ca.OP_LOG1P: _c1("log1pf"), ca.OP_FLOOR: np.floor, ca.OP_CEIL: np.ceil, ca.OP_ERF: _c1("erff"),

@@ -44,7 +44,7 @@ extern "C" {
 #define FXT_SCENARIO "paper_section4"          /**< scenario the defaults of fxt_quav_params_default come from */
 #define FXT_SCENARIO_paper_section4 1
 #define FXT_LAW "derived"                    /**< position law built into fxt_quav_step */
-#define FXT_SOURCE_SHA256 "8ee21bb32d09113aa9832c65d3dbc34eab33d78db07cd95a63272090243cc76c" /**< sha256 of the fxtsym sources (see manifest.json) */
+#define FXT_SOURCE_SHA256 "e2b2121f4d53a38df69b9fa85377de965bf85fecccaccd9b2264373205298174" /**< sha256 of the fxtsym sources (see manifest.json) */
 #define FXT_QUAV_CONTROL_RATE_HZ 1000.0 /**< the scenario's control rate; dt = 1/rate (s) */
 
 /* ------------------------------------------------------------------ status codes */

@@ -46,6 +46,68 @@ static int fxt__all_finite(const fxt_real *v, int n)
 #define fxt_quav_reset_core_kernel_SZ_IW 0
 #define fxt_quav_reset_core_kernel_SZ_W 0
 
+/* Single-precision exp, expm1 and log of the float kernels (template fxtsym/codegen/templates/fxt_fmath.c.in,
+ * constants and error bounds in fxtsym/codegen/fmath.py).  Straight-line float arithmetic and integer bit
+ * operations, no table, no libm call, no branch: each costs about 25 Cortex-M4F instructions inlined, where
+ * newlib's expf/logf/expm1f cost 54/75/65 with their call.  Error against the exact function (checked over
+ * every float of the domain against double libm, verify/check_fmath.c): fxt__expf <= 2 ulp,
+ * fxt__expm1f <= 2 ulp, fxt__logf <= 2 ulp.
+ *   fxt__expf(x):   x clamped to [-104, 89] first (exp(-104) rounds to 0, exp(89) overflows to +inf);
+ *                   2^k is applied in two factors, so that subnormal results are rounded once
+ *   fxt__expm1f(x): x clamped to [-20, 88] first (expm1(-20) rounds to -1; x > 88 gives expm1(88)):
+ *                   the kernels call it only with x <= 0
+ *   fxt__logf(x):   x a positive normal float (the kernels call it only on fmax(|v|, FLT_MIN), checked
+ *                   when the code is generated); log(+inf) gives 128 ln 2
+ * A NaN argument of fxt__expf and fxt__expm1f gives NaN (the clamps are comparisons a NaN fails). */
+typedef union { float f; uint32_t u; } fxt__fbits;
+
+/* exp(r) - 1 - r on |r| <= ln(2)/2, minimax (a macro: inlined even at -Os, and one definition for both) */
+#define FXT__EXP_POLY(r) ((r) * (r) * (4.9999994e-01F + (r) * (1.6666521e-01F + (r) * (4.166839e-02F + (r) * (8.3687175e-03F + (r) * 1.3814599e-03F)))))
+
+static float fxt__expf(float x)
+{
+    fxt__fbits s1, s2;
+    float kf, r;
+    int32_t k, k1;
+    x = x > 89.0F ? 89.0F : x;
+    x = x < -104.0F ? -104.0F : x;
+    kf = (x * 1.442695e+00F + 12582912.0F) - 12582912.0F; /* round(x / ln 2): 1.5 2^23 rounds to an integer */
+    k = (int32_t)kf;
+    r = (x - kf * 6.9314575e-01F) - kf * 1.4286068e-06F;      /* exact reduction: kf ln2_hi has no rounding */
+    k1 = k / 2;
+    s1.u = (uint32_t)(k1 + 127) << 23;              /* 2^k1 and 2^(k - k1), both normal floats */
+    s2.u = (uint32_t)(k - k1 + 127) << 23;
+    return ((1.0F + (r + FXT__EXP_POLY(r))) * s1.f) * s2.f;
+}
+
+static float fxt__expm1f(float x)
+{
+    fxt__fbits s;
+    float kf, r;
+    int32_t k;
+    x = x > 88.0F ? 88.0F : x;
+    x = x < -20.0F ? -20.0F : x;
+    kf = (x * 1.442695e+00F + 12582912.0F) - 12582912.0F;
+    k = (int32_t)kf;                                /* in [-29, 127] */
+    r = (x - kf * 6.9314575e-01F) - kf * 1.4286068e-06F;
+    s.u = (uint32_t)(k + 127) << 23;                /* 2^k */
+    return s.f * (r + FXT__EXP_POLY(r)) + (s.f - 1.0F); /* exactly expm1(r) = r + poly(r) when k = 0 */
+}
+
+static float fxt__logf(float x)
+{
+    fxt__fbits m;
+    float f, s, z;
+    int32_t e;
+    m.f = x;
+    e = (int32_t)((m.u + 0x004AFB0Du) >> 23) - 127;  /* x = 2^e m, m in [sqrt(1/2), sqrt(2)) */
+    m.u -= (uint32_t)e << 23;
+    f = m.f - 1.0F;                                 /* exact */
+    s = f / (2.0F + f);                             /* log(1 + f) = 2 atanh(s) */
+    z = s * s;
+    return (float)e * 6.9314575e-01F + (s + s + (s * z * (6.6666776e-01F + z * (3.9977565e-01F + z * 2.9871207e-01F)) + (float)e * 1.4286068e-06F));
+}
+
 static fxt_real casadi_fmax(fxt_real x, fxt_real y) { return x>y ? x : y; }
 
 static fxt_real casadi_fmin(fxt_real x, fxt_real y) { return x<y ? x : y; }
@@ -66,9 +128,9 @@ static fxt_real casadi_sign(fxt_real x) { return x<0.0F ? -1.0F : x>0.0F ? 1.0F 
 static fxt_real casadi_expm1(fxt_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
-  return expf(x)-1;
+  return fxt__expf(x)-1;
 #else
-  return expm1f(x);
+  return fxt__expm1f(x);
 #endif
 }
 
@@ -82,13 +144,13 @@ static int fxt_quav_step_constants_kernel(const fxt_real** arg, fxt_real** res, 
   a2=casadi_fmin(a2,a0);
   a1=(a1*a2);
   a1=(-a1);
-  a1=expf(a1);
+  a1=fxt__expf(a1);
   a0=(a0-a1);
   res[0][0]=a0;
   a0=arg[0][0];
   a0=(a0*a2);
   a0=(-a0);
-  a0=expf(a0);
+  a0=fxt__expf(a0);
   res[0][1]=a0;
   return 0;
 }
@@ -273,7 +335,7 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a067=arg[9][0];
   a068=(a067*a000);
   a068=(-a068);
-  a068=expf(a068);
+  a068=fxt__expf(a068);
   a069=(a006-a068);
   a069=(a065*a069);
   a069=(a069+a066);
@@ -301,16 +363,16 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a073=(a073-a082);
   a083=casadi_sq(a066);
   a084=(a071*a083);
-  a084=expf(a084);
+  a084=fxt__expf(a084);
   a085=(a006-a084);
   a086=(a006+a084);
   a085=(a085/a086);
   a087=(a073*a085);
   a072=casadi_fmax(a072,a074);
-  a072=logf(a072);
+  a072=fxt__logf(a072);
   a087=(a087*a072);
   a087=(a056*a087);
-  a087=expf(a087);
+  a087=fxt__expf(a087);
   a081=(a081*a087);
   a081=(a081*a087);
   a081=(-a081);
@@ -326,16 +388,16 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a091=arg[4][0];
   a092=casadi_sq(a081);
   a092=(a071*a092);
-  a092=expf(a092);
+  a092=fxt__expf(a092);
   a093=(a006-a092);
   a092=(a006+a092);
   a093=(a093/a092);
   a093=(a091*a093);
   a092=casadi_fabs(a081);
   a092=casadi_fmax(a092,a074);
-  a092=logf(a092);
+  a092=fxt__logf(a092);
   a093=(a093*a092);
-  a093=expf(a093);
+  a093=fxt__expf(a093);
   a093=casadi_fmin(a093,a088);
   a093=casadi_fmax(a093,a089);
   a055=(a055*a093);
@@ -423,16 +485,16 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a099=(a099*a094);
   a094=casadi_sq(a086);
   a100=(a071*a094);
-  a100=expf(a100);
+  a100=fxt__expf(a100);
   a101=(a006-a100);
   a102=(a006+a100);
   a101=(a101/a102);
   a103=(a073*a101);
   a092=casadi_fmax(a092,a074);
-  a092=logf(a092);
+  a092=fxt__logf(a092);
   a103=(a103*a092);
   a103=(a056*a103);
-  a103=expf(a103);
+  a103=fxt__expf(a103);
   a099=(a099*a103);
   a099=(a099*a103);
   a099=(-a099);
@@ -445,16 +507,16 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a076=(a076*a104);
   a105=casadi_sq(a099);
   a105=(a071*a105);
-  a105=expf(a105);
+  a105=fxt__expf(a105);
   a106=(a006-a105);
   a105=(a006+a105);
   a106=(a106/a105);
   a106=(a091*a106);
   a105=casadi_fabs(a099);
   a105=casadi_fmax(a105,a074);
-  a105=logf(a105);
+  a105=fxt__logf(a105);
   a106=(a106*a105);
-  a106=expf(a106);
+  a106=fxt__expf(a106);
   a106=casadi_fmin(a106,a088);
   a106=casadi_fmax(a106,a089);
   a076=(a076*a106);
@@ -538,16 +600,16 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a097=(a097*a101);
   a101=casadi_sq(a092);
   a106=(a071*a101);
-  a106=expf(a106);
+  a106=fxt__expf(a106);
   a105=(a006-a106);
   a107=(a006+a106);
   a105=(a105/a107);
   a073=(a073*a105);
   a008=casadi_fmax(a008,a074);
-  a008=logf(a008);
+  a008=fxt__logf(a008);
   a073=(a073*a008);
   a073=(a056*a073);
-  a073=expf(a073);
+  a073=fxt__expf(a073);
   a097=(a097*a073);
   a097=(a097*a073);
   a097=(-a097);
@@ -560,16 +622,16 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a104=(a104*a108);
   a109=casadi_sq(a097);
   a109=(a071*a109);
-  a109=expf(a109);
+  a109=fxt__expf(a109);
   a110=(a006-a109);
   a109=(a006+a109);
   a110=(a110/a109);
   a091=(a091*a110);
   a110=casadi_fabs(a097);
   a110=casadi_fmax(a110,a074);
-  a110=logf(a110);
+  a110=fxt__logf(a110);
   a091=(a091*a110);
-  a091=expf(a091);
+  a091=fxt__expf(a091);
   a091=casadi_fmin(a091,a088);
   a091=casadi_fmax(a091,a089);
   a104=(a104*a091);
@@ -1548,16 +1610,16 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a087=(a087-a082);
   a082=casadi_sq(a044);
   a082=(a071*a082);
-  a082=expf(a082);
+  a082=fxt__expf(a082);
   a093=(a006-a082);
   a082=(a006+a082);
   a093=(a093/a082);
   a093=(a087*a093);
   a007=casadi_fmax(a007,a074);
-  a007=logf(a007);
+  a007=fxt__logf(a007);
   a093=(a093*a007);
   a093=(a056*a093);
-  a093=expf(a093);
+  a093=fxt__expf(a093);
   a020=(a020*a093);
   a020=(a020*a093);
   a020=(-a020);
@@ -1612,16 +1674,16 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a054=(a054*a102);
   a102=casadi_sq(a023);
   a102=(a071*a102);
-  a102=expf(a102);
+  a102=fxt__expf(a102);
   a036=(a006-a102);
   a102=(a006+a102);
   a036=(a036/a102);
   a036=(a087*a036);
   a076=casadi_fmax(a076,a074);
-  a076=logf(a076);
+  a076=fxt__logf(a076);
   a036=(a036*a076);
   a036=(a056*a036);
-  a036=expf(a036);
+  a036=fxt__expf(a036);
   a054=(a054*a036);
   a054=(a054*a036);
   a054=(-a054);
@@ -1667,16 +1729,16 @@ static int fxt_quav_step_core_kernel(const fxt_real** arg, fxt_real** res, fxt_i
   a078=(a078*a063);
   a063=casadi_sq(a010);
   a071=(a071*a063);
-  a071=expf(a071);
+  a071=fxt__expf(a071);
   a063=(a006-a071);
   a006=(a006+a071);
   a063=(a063/a006);
   a087=(a087*a063);
   a048=casadi_fmax(a048,a074);
-  a048=logf(a048);
+  a048=fxt__logf(a048);
   a087=(a087*a048);
   a056=(a056*a087);
-  a056=expf(a056);
+  a056=fxt__expf(a056);
   a078=(a078*a056);
   a078=(a078*a056);
   a078=(-a078);

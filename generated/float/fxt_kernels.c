@@ -23,6 +23,70 @@ extern "C" {
 
 #include <math.h>
 #include "fxt_kernels.h"
+#include <stdint.h>
+
+/* Single-precision exp, expm1 and log of the float kernels (template fxtsym/codegen/templates/fxt_fmath.c.in,
+ * constants and error bounds in fxtsym/codegen/fmath.py).  Straight-line float arithmetic and integer bit
+ * operations, no table, no libm call, no branch: each costs about 25 Cortex-M4F instructions inlined, where
+ * newlib's expf/logf/expm1f cost 54/75/65 with their call.  Error against the exact function (checked over
+ * every float of the domain against double libm, verify/check_fmath.c): fxt__expf <= 2 ulp,
+ * fxt__expm1f <= 2 ulp, fxt__logf <= 2 ulp.
+ *   fxt__expf(x):   x clamped to [-104, 89] first (exp(-104) rounds to 0, exp(89) overflows to +inf);
+ *                   2^k is applied in two factors, so that subnormal results are rounded once
+ *   fxt__expm1f(x): x clamped to [-20, 88] first (expm1(-20) rounds to -1; x > 88 gives expm1(88)):
+ *                   the kernels call it only with x <= 0
+ *   fxt__logf(x):   x a positive normal float (the kernels call it only on fmax(|v|, FLT_MIN), checked
+ *                   when the code is generated); log(+inf) gives 128 ln 2
+ * A NaN argument of fxt__expf and fxt__expm1f gives NaN (the clamps are comparisons a NaN fails). */
+typedef union { float f; uint32_t u; } fxt__fbits;
+
+/* exp(r) - 1 - r on |r| <= ln(2)/2, minimax (a macro: inlined even at -Os, and one definition for both) */
+#define FXT__EXP_POLY(r) ((r) * (r) * (4.9999994e-01F + (r) * (1.6666521e-01F + (r) * (4.166839e-02F + (r) * (8.3687175e-03F + (r) * 1.3814599e-03F)))))
+
+static float fxt__expf(float x)
+{
+    fxt__fbits s1, s2;
+    float kf, r;
+    int32_t k, k1;
+    x = x > 89.0F ? 89.0F : x;
+    x = x < -104.0F ? -104.0F : x;
+    kf = (x * 1.442695e+00F + 12582912.0F) - 12582912.0F; /* round(x / ln 2): 1.5 2^23 rounds to an integer */
+    k = (int32_t)kf;
+    r = (x - kf * 6.9314575e-01F) - kf * 1.4286068e-06F;      /* exact reduction: kf ln2_hi has no rounding */
+    k1 = k / 2;
+    s1.u = (uint32_t)(k1 + 127) << 23;              /* 2^k1 and 2^(k - k1), both normal floats */
+    s2.u = (uint32_t)(k - k1 + 127) << 23;
+    return ((1.0F + (r + FXT__EXP_POLY(r))) * s1.f) * s2.f;
+}
+
+static float fxt__expm1f(float x)
+{
+    fxt__fbits s;
+    float kf, r;
+    int32_t k;
+    x = x > 88.0F ? 88.0F : x;
+    x = x < -20.0F ? -20.0F : x;
+    kf = (x * 1.442695e+00F + 12582912.0F) - 12582912.0F;
+    k = (int32_t)kf;                                /* in [-29, 127] */
+    r = (x - kf * 6.9314575e-01F) - kf * 1.4286068e-06F;
+    s.u = (uint32_t)(k + 127) << 23;                /* 2^k */
+    return s.f * (r + FXT__EXP_POLY(r)) + (s.f - 1.0F); /* exactly expm1(r) = r + poly(r) when k = 0 */
+}
+
+static float fxt__logf(float x)
+{
+    fxt__fbits m;
+    float f, s, z;
+    int32_t e;
+    m.f = x;
+    e = (int32_t)((m.u + 0x004AFB0Du) >> 23) - 127;  /* x = 2^e m, m in [sqrt(1/2), sqrt(2)) */
+    m.u -= (uint32_t)e << 23;
+    f = m.f - 1.0F;                                 /* exact */
+    s = f / (2.0F + f);                             /* log(1 + f) = 2 atanh(s) */
+    z = s * s;
+    return (float)e * 6.9314575e-01F + (s + s + (s * z * (6.6666776e-01F + z * (3.9977565e-01F + z * 2.9871207e-01F)) + (float)e * 1.4286068e-06F));
+}
+
 
 /* Add prefix to internal symbols */
 #define casadi_expm1 CASADI_PREFIX(expm1)
@@ -52,9 +116,9 @@ static fxt_real casadi_fmax(fxt_real x, fxt_real y) { return x>y ? x : y; }
 static fxt_real casadi_expm1(fxt_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
-  return expf(x)-1;
+  return fxt__expf(x)-1;
 #else
-  return expm1f(x);
+  return fxt__expm1f(x);
 #endif
 }
 
@@ -98,16 +162,16 @@ static int casadi_f0(const fxt_real** arg, fxt_real** res, fxt_int* iw, fxt_real
   a8=1.0e+00F;
   a0=casadi_sq(a0);
   a2=(a2*a0);
-  a2=expf(a2);
+  a2=fxt__expf(a2);
   a0=(a8-a2);
   a8=(a8+a2);
   a0=(a0/a8);
   a7=(a7*a0);
   a3=casadi_fmax(a3,a5);
-  a3=logf(a3);
+  a3=fxt__logf(a3);
   a7=(a7*a3);
   a4=(a4*a7);
-  a4=expf(a4);
+  a4=fxt__expf(a4);
   a6=(a6*a4);
   a6=(a6*a4);
   a6=(-a6);
@@ -219,14 +283,14 @@ static int casadi_f1(const fxt_real** arg, fxt_real** res, fxt_int* iw, fxt_real
   a05=(a05-a09);
   a09=(2.0e+00F*a05);
   a04=casadi_fmax(a04,a06);
-  a04=logf(a04);
+  a04=fxt__logf(a04);
   a06=(2.0e+00F*a04);
   a03=casadi_sq(a03);
   a10=6.0e+01F;
   a10=casadi_fmin(a03,a10);
   a00=(a00*a10);
   a02=(a02*a03);
-  a02=expf(a02);
+  a02=fxt__expf(a02);
   a00=(a00*a02);
   a03=(a01+a02);
   a10=casadi_sq(a03);
@@ -249,7 +313,7 @@ static int casadi_f1(const fxt_real** arg, fxt_real** res, fxt_int* iw, fxt_real
   a05=(a05*a02);
   a05=(a05*a04);
   a07=(a07*a05);
-  a07=expf(a07);
+  a07=fxt__expf(a07);
   a08=(a08*a07);
   a08=(a08*a07);
   a08=casadi_fmin(a08,a09);
@@ -340,7 +404,7 @@ static int casadi_f2(const fxt_real** arg, fxt_real** res, fxt_int* iw, fxt_real
   a3=arg[0][0];
   a4=casadi_sq(a3);
   a2=(a2*a4);
-  a2=expf(a2);
+  a2=fxt__expf(a2);
   a4=(a1-a2);
   a1=(a1+a2);
   a4=(a4/a1);
@@ -348,9 +412,9 @@ static int casadi_f2(const fxt_real** arg, fxt_real** res, fxt_int* iw, fxt_real
   a3=casadi_fabs(a3);
   a4=1.1754944e-38F;
   a3=casadi_fmax(a3,a4);
-  a3=logf(a3);
+  a3=fxt__logf(a3);
   a0=(a0*a3);
-  a0=expf(a0);
+  a0=fxt__expf(a0);
   a3=3.4028235e+38F;
   a0=casadi_fmin(a0,a3);
   a3=-3.4028235e+38F;
