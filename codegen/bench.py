@@ -39,7 +39,12 @@ embedded cost of issue 9: the practical variant (fxtsym/scenarios/paper_vehicle_
 for comparison, the geometric baseline (paper_vehicle_geometric.toml), each generated into a
 temporary folder, one fxt_quav_step followed by fxt_quav_mix per period on the M4F: instructions,
 stack, .text, and the check that the float library uses no double-precision code; targets for the
-practical one: <= 10,000 instructions and <= 1 KiB of stack.  Exit status 0 even when a target is
+practical one: <= 10,000 instructions and <= 1 KiB of stack.  Every M4F figure is measured at -O2 (the
+Makefile's) and at -Os (the Crazyflie firmware's).  Last, issue 19 (deliverable 3): the Crazyflie
+firmware's controllers as reference rows (instructions per control call measured by an outside tester with
+the firmware's flags; the firmware is GPL and not here, so they are quoted, not measured), fxtsym's figures
+beside them and the targets at -Os: paper step <= 4,000, practical step + mix <= 5,000 instructions, stack
+<= 700 bytes, linked .text no larger than the baseline's.  Exit status 0 even when a target is
 missed (the report says so); 1 if something could not be measured.
 """
 from __future__ import annotations
@@ -74,6 +79,20 @@ HOST_REFERENCE_REV = "c6e5ce684681"
 #: baseline (same airframe) is measured beside it for comparison (variant, scenario file, has targets)
 VARIANT_TARGETS = {"m4f_instructions": 10000, "m4f_stack_bytes": 1024}
 VARIANTS = (("practical", "paper_vehicle_practical.toml", True), ("geometric", "paper_vehicle_geometric.toml", False))
+
+#: issue 19, deliverable 3 (at -Os, the Crazyflie firmware's optimisation): the paper's step, the practical
+#: step + mix, their stack, and .text (linked, libm included) no larger than the baseline's
+STEP_COST_TARGETS = {"paper_Os": 4000, "practical_mix_Os": 5000, "m4f_stack_bytes": 700}
+#: reference rows: instructions per control call of the Crazyflie firmware's controllers on the emulated
+#: Cortex-M4F with the firmware's flags, measured by an outside tester (the firmware is GPL and not in this
+#: repository; nothing of it is measured or copied here), next to fxtsym's figures of that measurement
+CRAZYFLIE_REFERENCE = (
+    ("Crazyflie Mellinger", 476), ("Crazyflie INDI", 1290), ("Crazyflie Brescianini", 1637),
+    ("Crazyflie Lee", 2523), ("Crazyflie PID (position + attitude tick)", 3185),
+)
+OUTSIDE_FXTSYM = (("fxtsym practical step + mix, -O2 (before issue 19)", 9231),
+                  ("fxtsym practical step + mix, -Os (before issue 19)", 9820),
+                  ("fxtsym geometric baseline step + mix", 4544))
 
 #: C functions counted as transcendental calls (float names get an "f" suffix), and the CasADi
 #: helpers that wrap some of them
@@ -196,15 +215,22 @@ def count_between_markers(log: Path):
 #: the parts of the M4F count: the controller's code (since issue 14 phase 2 the kernels are inlined
 #: into the API functions, so kernel and wrapper are one), the finiteness checks and struct copies the
 #: API functions call (fxt__*_nan, memcpy; before, the packing fxt_quav_*_pack/unpack), libm, harness
-SPLIT = ("kernel_and_wrapper", "checks_and_copies", "libm", "harness")
+SPLIT = ("kernel_and_wrapper", "params_check", "checks_and_copies", "float_math", "libm", "harness")
+#: the float kernels' own exp, expm1, log (fxtsym/codegen/fmath.py), when the compiler does not inline them
+FLOAT_MATH = ("fxt__expf", "fxt__expm1f", "fxt__logf")
 
 
 def split_of(per_fn: dict) -> dict:
-    """Instructions per step by part (:data:`SPLIT`)."""
+    """Instructions per step by part (:data:`SPLIT`; ``params_check``: the parameter rule check and the
+    comparison with the state's record, where the compiler did not inline them into the step)."""
     parts = collections.Counter()
     for name, v in per_fn.items():
         if name.startswith("fxt_bench") or name == "main":
             parts["harness"] += v
+        elif name in FLOAT_MATH:
+            parts["float_math"] += v
+        elif name.startswith("fxt__params") or name == "fxt_quav_params_check":
+            parts["params_check"] += v
         elif (name.startswith("fxt__") and name.endswith("_nan")) or re.fullmatch(r"fxt_quav_\w+_(un)?pack", name) \
                 or name in ("memcpy", "memset", "memmove"):
             parts["checks_and_copies"] += v
@@ -215,13 +241,14 @@ def split_of(per_fn: dict) -> dict:
     return {k: round(parts[k], 1) for k in SPLIT}
 
 
-def m4f_instructions(gen: Path, work: Path, steps: int, mix: bool = False, edit: bool = False):
+def m4f_instructions(gen: Path, work: Path, steps: int, mix: bool = False, edit: bool = False, opt: str = "-O2"):
     """(instructions per step, {function: instructions per step}, stack bytes) of fxt_quav_step (and
     fxt_quav_mix after it, with ``mix``) replaying the recorded flight on QEMU; with ``edit`` a parameter
-    is edited before every step (every step checks the parameters in full)."""
-    elf = B.compile_m4f(gen, work / ("bench_m4f_edit.elf" if edit else "bench_m4f.elf"),
+    is edited before every step (every step checks the parameters in full); ``opt``: -O2 (the Makefile's)
+    or -Os (the Crazyflie firmware's)."""
+    elf = B.compile_m4f(gen, work / f"bench_m4f{'_edit' if edit else ''}{opt}.elf",
                         main=HERE / "bench" / "bench_m4f.c",
-                        extra=["-I" + str(HERE / "bench")] + (["-DFXT_BENCH_MIX"] if mix else []) +
+                        extra=[opt, "-I" + str(HERE / "bench")] + (["-DFXT_BENCH_MIX"] if mix else []) +
                         (["-DFXT_BENCH_EDIT"] if edit else []))
     counts = {}
     stack = None
@@ -239,8 +266,8 @@ def m4f_instructions(gen: Path, work: Path, steps: int, mix: bool = False, edit:
     return per_step, {k: v for k, v in per_fn.items() if v}, stack
 
 
-def m4f_text(gen: Path, work: Path):
-    objs = B.compile_m4f_objects(gen, work / "m4f_objs")
+def m4f_text(gen: Path, work: Path, opt: str = "-O2"):
+    objs = B.compile_m4f_objects(gen, work / f"m4f_objs{opt}", extra=[opt])
     ext = B.check_single_precision(objs)
     size = subprocess.run(["arm-none-eabi-size", *map(str, objs)], capture_output=True, text=True,
                           check=True).stdout
@@ -255,11 +282,11 @@ def m4f_text(gen: Path, work: Path):
                    '#else\n    return 0;\n#endif\n}\n')
     texts = {}
     for call in (False, True):
-        elf = B.compile_m4f(gen, work / f"size_{call}.elf", main=src, extra=["-DFXT_CALL"] if call else [])
+        elf = B.compile_m4f(gen, work / f"size_{call}{opt}.elf", main=src, extra=[opt] + (["-DFXT_CALL"] if call else []))
         out = subprocess.run(["arm-none-eabi-size", str(elf)], capture_output=True, text=True, check=True).stdout
         texts[call] = int(out.splitlines()[1].split()[0])
     stack_frames = {}
-    for su in (work / "m4f_objs").glob("*.su"):
+    for su in (work / f"m4f_objs{opt}").glob("*.su"):
         for line in su.read_text().splitlines():
             loc, nbytes, _kind = line.rsplit("\t", 2)
             stack_frames[loc.rsplit(":", 1)[-1]] = int(nbytes)
@@ -267,10 +294,17 @@ def m4f_text(gen: Path, work: Path):
 
 
 def measure_m4f(gen: Path, work: Path, steps: int, mix: bool = False, edit: bool = False) -> dict:
+    """The M4F figures at -O2 (keys ``m4f_*``) and at -Os (the same keys under ``"Os"``)."""
+    out = _measure_m4f_at(gen, work, steps, mix, edit, "-O2")
+    out["Os"] = _measure_m4f_at(gen, work, steps, mix, edit, "-Os")
+    return out
+
+
+def _measure_m4f_at(gen: Path, work: Path, steps: int, mix: bool, edit: bool, opt: str) -> dict:
     work.mkdir(parents=True, exist_ok=True)
-    per_step, per_fn, stack = m4f_instructions(gen, work, steps, mix)
-    lib_text, linked_text, frames, ext = m4f_text(gen, work)
-    edited = m4f_instructions(gen, work, steps, mix, edit=True)[0] if edit else None
+    per_step, per_fn, stack = m4f_instructions(gen, work, steps, mix, opt=opt)
+    lib_text, linked_text, frames, ext = m4f_text(gen, work, opt)
+    edited = m4f_instructions(gen, work, steps, mix, edit=True, opt=opt)[0] if edit else None
     return {
         "m4f_instructions": per_step,
         "m4f_instructions_params_edited": edited,
@@ -320,6 +354,12 @@ def report_variants(var: dict) -> tuple[list, list]:
         row(f"  {part}", lambda f, part=part: f.get("m4f_instructions_split", {}).get(part))
     row("M4F stack high-water, one step", lambda f: f.get("m4f_stack_bytes"))
     row("M4F .text of the library", lambda f: f.get("m4f_text_bytes"))
+    row("M4F instructions/step, -Os", lambda f: f.get("Os", {}).get("m4f_instructions"))
+    for part in SPLIT:
+        row(f"  {part} (-Os)", lambda f, part=part: f.get("Os", {}).get("m4f_instructions_split", {}).get(part))
+    row("M4F stack high-water, -Os", lambda f: f.get("Os", {}).get("m4f_stack_bytes"))
+    row("M4F .text of the library, -Os", lambda f: f.get("Os", {}).get("m4f_text_bytes"))
+    row("M4F .text linked (init+step), -Os", lambda f: f.get("Os", {}).get("m4f_text_linked_bytes"))
     for n in names:
         calls = var[n]["calls"]
         lines.append(f"  {n}: transcendental calls per step of the float step kernel: " +
@@ -345,6 +385,53 @@ def report_variants(var: dict) -> tuple[list, list]:
             lines.append(f"  {n}: {label:<44} {'OK' if ok else 'MISSED'}  ({detail})")
             if not ok:
                 missed.append(f"{n}: {label}")
+    return lines, missed
+
+
+def report_step_cost(res: dict, base: dict | None, variants: dict | None) -> tuple[list, list]:
+    """Issue 19, deliverable 3: the Crazyflie firmware's controllers as reference rows, fxtsym's figures at
+    -Os and -O2 beside them, and the targets (:data:`STEP_COST_TARGETS`)."""
+    lines, missed = [], []
+    b = base or {}
+    var = variants or {}
+    prac, geo = var.get("practical", {}), var.get("geometric", {})
+
+    def m(fig, opt, key="m4f_instructions"):
+        return (fig.get("Os", {}) if opt == "-Os" else fig).get(key)
+
+    lines.append("instructions per control call on the Cortex-M4F (issue 19): reference rows measured by an outside "
+                 "tester with the Crazyflie firmware's flags (the firmware is GPL and not in this repository: its "
+                 "figures are quoted, not measured here)")
+    for label, v in CRAZYFLIE_REFERENCE + OUTSIDE_FXTSYM:
+        lines.append(f"  {label:<56} {v:>8}  (outside tester)")
+    for label, fig in (("fxtsym paper step", res), ("fxtsym paper step, baseline", b),
+                       ("fxtsym practical step + mix", prac), ("fxtsym geometric step + mix", geo)):
+        if fig:
+            lines.append(f"  {label + ', this run (-Os / -O2)':<56} {_fmt(m(fig, '-Os'), '{:.0f}'):>8} / "
+                         f"{_fmt(m(fig, '-O2'), '{:.0f}')}")
+    lines.append("targets (issue 19, deliverable 3, at -Os):")
+
+    def verdict(name, ok, detail):
+        lines.append(f"  {name:<44} {'OK' if ok else 'MISSED'}  ({detail})")
+        if not ok:
+            missed.append(name)
+
+    v = m(res, "-Os")
+    if v is not None:
+        verdict(f"paper step <= {STEP_COST_TARGETS['paper_Os']} instructions", v <= STEP_COST_TARGETS["paper_Os"],
+                f"{v:.0f}")
+    v = m(prac, "-Os")
+    if v is not None:
+        verdict(f"practical step + mix <= {STEP_COST_TARGETS['practical_mix_Os']} instructions",
+                v <= STEP_COST_TARGETS["practical_mix_Os"], f"{v:.0f}")
+    for label, fig in (("paper step", res), ("practical step + mix", prac)):
+        v = m(fig, "-Os", "m4f_stack_bytes")
+        if v is not None:
+            verdict(f"{label} stack <= {STEP_COST_TARGETS['m4f_stack_bytes']} bytes",
+                    v <= STEP_COST_TARGETS["m4f_stack_bytes"], f"{v} bytes")
+    v, w = m(res, "-Os", "m4f_text_linked_bytes"), m(b, "-Os", "m4f_text_linked_bytes")
+    if v is not None and w is not None:
+        verdict(".text linked (init+step, libm) <= baseline's", v <= w, f"{v} vs {w} bytes at -Os")
     return lines, missed
 
 
@@ -376,9 +463,25 @@ def report(res: dict, base: dict | None, base_label: str, base_commit: str | Non
             w = b.get("m4f_instructions_split", {}).get(part)
             ratio = f"{v / w:.3f}" if w else "-"
             lines.append(f"    {part:<32} {v:>10.0f} {_fmt(w, '{:.0f}'):>10} {ratio:>9}")
+        os_, bos = res.get("Os", {}), b.get("Os", {})
+        for label, key in (("Cortex-M4F instructions/step, -Os", "m4f_instructions"),
+                           ("  -Os, params edited before every step", "m4f_instructions_params_edited")):
+            v, w = os_.get(key), bos.get(key)
+            ratio = f"{v / w:.3f}" if v is not None and w else "-"
+            lines.append(f"  {label:<34} {_fmt(v, '{:.0f}'):>10} {_fmt(w, '{:.0f}'):>10} {ratio:>9}  instr")
+        for part in SPLIT:
+            v = os_.get("m4f_instructions_split", {}).get(part)
+            w = bos.get("m4f_instructions_split", {}).get(part)
+            ratio = f"{v / w:.3f}" if v is not None and w else "-"
+            lines.append(f"    {part + ' (-Os)':<32} {_fmt(v, '{:.0f}'):>10} {_fmt(w, '{:.0f}'):>10} {ratio:>9}")
         row("M4F .text of the library", "m4f_text_bytes", "{:.0f}", "bytes")
         row("M4F .text linked (init+step, libm)", "m4f_text_linked_bytes", "{:.0f}", "bytes")
         row("M4F stack high-water, one step", "m4f_stack_bytes", "{:.0f}", "bytes")
+        for label, key in ((".text of the library, -Os", "m4f_text_bytes"), (".text linked, -Os", "m4f_text_linked_bytes"),
+                           ("stack high-water, -Os", "m4f_stack_bytes")):
+            v, w = res.get("Os", {}).get(key), b.get("Os", {}).get(key)
+            ratio = f"{v / w:.3f}" if v is not None and w else "-"
+            lines.append(f"  {'M4F ' + label:<34} {_fmt(v, '{:.0f}'):>10} {_fmt(w, '{:.0f}'):>10} {ratio:>9}  bytes")
         fr, fb = res["m4f_stack_frames"], b.get("m4f_stack_frames", {})
         lines.append("    -fstack-usage frames (new / baseline): " +
                      ", ".join(f"{k} {v}/{fb.get(k, '-')}" for k, v in sorted(fr.items())) +
@@ -506,6 +609,10 @@ def main(argv=None) -> int:
         vlines, vmissed = report_variants(variants)
         lines += vlines
         missed += vmissed
+    if "m4f_instructions" in res["new"]:
+        slines, smissed = report_step_cost(res["new"], res.get("baseline"), variants)
+        lines += slines
+        missed += smissed
     lines.append("all targets met" if not missed else f"targets MISSED: {', '.join(missed)}")
     print("\n".join(lines))
     if args.json:

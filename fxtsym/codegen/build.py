@@ -70,15 +70,16 @@ def compile_host(gen: Path, precision: str, out: Path, *, sanitize: bool = False
     return out
 
 
-def compile_m4f_objects(gen: Path, outdir: Path, *, stack_usage: bool = True) -> list[Path]:
-    """Compile the float library for the Cortex-M4F; returns the object files (and .su files next to them)."""
+def compile_m4f_objects(gen: Path, outdir: Path, *, stack_usage: bool = True, extra=()) -> list[Path]:
+    """Compile the float library for the Cortex-M4F; returns the object files (and .su files next to them).
+    ``extra`` flags come after :data:`M4F_CFLAGS` (e.g. ``-Os`` in place of its ``-O2``)."""
     src = Path(gen) / "float"
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     objs = []
     for s in LIB_SOURCES:
         obj = outdir / (Path(s).stem + ".o")
-        _run([M4F_CC, *M4F_CFLAGS, *(["-fstack-usage"] if stack_usage else []), f"-I{src}", "-c", str(src / s),
+        _run([M4F_CC, *M4F_CFLAGS, *extra, *(["-fstack-usage"] if stack_usage else []), f"-I{src}", "-c", str(src / s),
               "-o", str(obj)])
         objs.append(obj)
     return objs

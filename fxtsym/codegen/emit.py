@@ -24,7 +24,10 @@ float only (``casadi_real=float`` alone still calls double libm and uses double 
   * every floating literal becomes a float literal: the double CasADi printed is rounded to
     the nearest float (round-half-even, via NumPy) and printed with the fewest digits that
     read back as exactly that float, with an ``F`` suffix (``1.3130353F``);
-  * ``casadi_sign`` returns float literals.
+  * ``casadi_sign`` returns float literals; ``casadi_expm1`` is C99's ``expm1f`` alone;
+  * ``expf``, ``expm1f`` and ``logf`` become the kernels' own ``fxt__expf``, ``fxt__expm1f`` and
+    ``fxt__logf`` (:mod:`.fmath`), defined in the file where they are called (each ``logf`` argument
+    must be ``casadi_fmax(v, c)`` with a constant c >= FLT_MIN, their domain: checked).
 
 :func:`emit_static_kernels` gives the same code for kernels that only the C API calls (the
 controller's field-wise kernels): CasADi's output after the rewrites above, reduced to the kernel
@@ -252,6 +255,8 @@ _HELPER_COMMON = {
 }
 _HELPER_FLOAT = {
     "casadi_sign": "static fxt_real casadi_sign(fxt_real x) { return x<0.0F ? -1.0F : x>0.0F ? 1.0F : x; }\n",
+    # C99 only (no pre-C99 branch calling exp, which would count as a use of the kernels' own exp)
+    "casadi_expm1": "static fxt_real casadi_expm1(fxt_real x) { return expm1(x); }\n",
 }
 
 #: CasADi's NULL tests of the argument and result pointers (see the module docstring)

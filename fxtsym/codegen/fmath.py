@@ -10,8 +10,9 @@ Algorithms (Cody and Waite reduction, minimax polynomials fitted for this module
 
 * exp: k = round(x / ln 2) by adding and subtracting 1.5 2^23, r = (x - k ln2_hi) - k ln2_lo (exact:
   ln2_hi has 16 significant bits), exp(r) = 1 + (r + r^2 P(r)) with P of degree 4 on |r| <= ln(2)/2,
-  times 2^k in two factors 2^(k/2) 2^(k - k/2) (so that no factor overflows or is subnormal, and a
-  subnormal result is rounded once); x is first clamped to [-104, 89] (comparisons a NaN fails);
+  times 2^k: one factor for |x| < 87, else (x first clamped to [-104, 89], comparisons a NaN fails) two
+  factors 2^(k/2) 2^(k - k/2), so that no factor overflows or is subnormal and a subnormal result is
+  rounded once (the same product where one factor is exact; the NumPy model always uses two);
 * expm1: the same reduction and polynomial, 2^k (r + r^2 P(r)) + (2^k - 1), which is r + r^2 P(r)
   itself for |x| <= ln(2)/2 (relative accuracy at 0); x clamped to [-20, 88] (the kernels use x <= 0);
 * log: x = 2^e m with m in [sqrt(1/2), sqrt(2)), f = m - 1 (exact), s = f / (2 + f),
@@ -20,7 +21,7 @@ Algorithms (Cody and Waite reduction, minimax polynomials fitted for this module
 Error bounds (:data:`ULP_BOUNDS`, in units in the last place of the exact result, for results that
 are normal floats; subnormal results of exp within one subnormal step) were measured over *every*
 float of each function's domain against the double C library (whose error, < 1 ulp of a double, is
-2^-29 of a float ulp): ``verify/check_fmath.c``, run by ``verify/check_fmath.py``; the test suite
+2^-29 of a float ulp): ``codegen/check_fmath.py`` (with ``codegen/drivers/fxt_fmath_check.c``); the test suite
 repeats it on a sample of the floats and checks that the NumPy model (:func:`expf`, :func:`expm1f`,
 :func:`logf`, used by :mod:`.emulate`) equals the C bit for bit.
 """
@@ -56,7 +57,7 @@ def c_source(used=tuple(FUNCTIONS)) -> str:
     vals.update({f"{k}_ulp": f"{v:g}" for k, v in ULP_BOUNDS.items()})
     need = {FUNCTIONS[u] for u in used}
     if need & {"fxt__expf", "fxt__expm1f"}:
-        need.add("FXT__EXP_POLY")
+        need |= {"FXT__EXP_POLY", "FXT__EXP_REDUCE"}
     blocks = render_template("fxt_fmath.c.in", **vals).split("\n\n")
     keep = [b for b in blocks
             if not (m := re.search(r"^(?:static float |#define )(\w+)\(", b, re.M)) or m.group(1) in need]

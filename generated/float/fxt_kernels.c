@@ -29,10 +29,10 @@ extern "C" {
  * constants and error bounds in fxtsym/codegen/fmath.py).  Straight-line float arithmetic and integer bit
  * operations, no table, no libm call, no branch: each costs about 25 Cortex-M4F instructions inlined, where
  * newlib's expf/logf/expm1f cost 54/75/65 with their call.  Error against the exact function (checked over
- * every float of the domain against double libm, verify/check_fmath.c): fxt__expf <= 2 ulp,
+ * every float of the domain against double libm, codegen/check_fmath.py): fxt__expf <= 2 ulp,
  * fxt__expm1f <= 2 ulp, fxt__logf <= 2 ulp.
- *   fxt__expf(x):   x clamped to [-104, 89] first (exp(-104) rounds to 0, exp(89) overflows to +inf);
- *                   2^k is applied in two factors, so that subnormal results are rounded once
+ *   fxt__expf(x):   for |x| >= 87 (and NaN), x clamped to [-104, 89] first (exp(-104) rounds to 0, exp(89)
+ *                   overflows to +inf) and 2^k applied in two factors, so that a subnormal result is rounded once
  *   fxt__expm1f(x): x clamped to [-20, 88] first (expm1(-20) rounds to -1; x > 88 gives expm1(88)):
  *                   the kernels call it only with x <= 0
  *   fxt__logf(x):   x a positive normal float (the kernels call it only on fmax(|v|, FLT_MIN), checked
@@ -43,19 +43,27 @@ typedef union { float f; uint32_t u; } fxt__fbits;
 /* exp(r) - 1 - r on |r| <= ln(2)/2, minimax (a macro: inlined even at -Os, and one definition for both) */
 #define FXT__EXP_POLY(r) ((r) * (r) * (4.9999994e-01F + (r) * (1.6666521e-01F + (r) * (4.166839e-02F + (r) * (8.3687175e-03F + (r) * 1.3814599e-03F)))))
 
+/* k = round(x / ln 2) (adding and subtracting 1.5 2^23 rounds to an integer), r = x - k ln 2 exactly
+ * (k ln2_hi has no rounding) */
+#define FXT__EXP_REDUCE(x, kf, k, r) (kf = ((x) * 1.442695e+00F + 12582912.0F) - 12582912.0F, k = (int32_t)kf, \
+                                      r = ((x) - kf * 6.9314575e-01F) - kf * 1.4286068e-06F)
+
 static float fxt__expf(float x)
 {
     fxt__fbits s1, s2;
     float kf, r;
     int32_t k, k1;
-    x = x > 89.0F ? 89.0F : x;
+    if ((x < 0.0F ? -x : x) < 87.0F) {             /* |k| <= 126: 2^k is one normal float */
+        FXT__EXP_REDUCE(x, kf, k, r);
+        s1.u = (uint32_t)(k + 127) << 23;
+        return (1.0F + (r + FXT__EXP_POLY(r))) * s1.f;
+    }
+    x = x > 89.0F ? 89.0F : x;                      /* NaN stays NaN */
     x = x < -104.0F ? -104.0F : x;
-    kf = (x * 1.442695e+00F + 12582912.0F) - 12582912.0F; /* round(x / ln 2): 1.5 2^23 rounds to an integer */
-    k = (int32_t)kf;
-    r = (x - kf * 6.9314575e-01F) - kf * 1.4286068e-06F;      /* exact reduction: kf ln2_hi has no rounding */
+    FXT__EXP_REDUCE(x, kf, k, r);
     k1 = k / 2;
-    s1.u = (uint32_t)(k1 + 127) << 23;              /* 2^k1 and 2^(k - k1), both normal floats */
-    s2.u = (uint32_t)(k - k1 + 127) << 23;
+    s1.u = (uint32_t)(k1 + 127) << 23;              /* 2^k1 and 2^(k - k1), both normal floats: the */
+    s2.u = (uint32_t)(k - k1 + 127) << 23;          /* same product where 2^k is one, rounded once below */
     return ((1.0F + (r + FXT__EXP_POLY(r))) * s1.f) * s2.f;
 }
 
@@ -66,9 +74,7 @@ static float fxt__expm1f(float x)
     int32_t k;
     x = x > 88.0F ? 88.0F : x;
     x = x < -20.0F ? -20.0F : x;
-    kf = (x * 1.442695e+00F + 12582912.0F) - 12582912.0F;
-    k = (int32_t)kf;                                /* in [-29, 127] */
-    r = (x - kf * 6.9314575e-01F) - kf * 1.4286068e-06F;
+    FXT__EXP_REDUCE(x, kf, k, r);                   /* k in [-29, 127] */
     s.u = (uint32_t)(k + 127) << 23;                /* 2^k */
     return s.f * (r + FXT__EXP_POLY(r)) + (s.f - 1.0F); /* exactly expm1(r) = r + poly(r) when k = 0 */
 }
@@ -113,14 +119,7 @@ static fxt_real casadi_fabs(fxt_real x) {
 
 static fxt_real casadi_fmax(fxt_real x, fxt_real y) { return x>y ? x : y; }
 
-static fxt_real casadi_expm1(fxt_real x) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return fxt__expf(x)-1;
-#else
-  return fxt__expm1f(x);
-#endif
-}
+static fxt_real casadi_expm1(fxt_real x) { return fxt__expm1f(x); }
 
 static fxt_real casadi_sq(fxt_real x) { return x*x;}
 

@@ -1,6 +1,6 @@
 """The float kernels' own exp, expm1 and log (fxtsym.codegen.fmath): the C equals the NumPy model bit for
 bit, and both are within the stated ulp bounds of the exact function (on a sample of every float here;
-verify/check_fmath.py checks every float of the domains)."""
+codegen/check_fmath.py checks every float of the domains)."""
 from __future__ import annotations
 
 import math
