@@ -12,8 +12,9 @@ with the same harness, so that the ratios are what counts on a noisy machine.  F
 two it prints
 
   * the transcendental calls per step of the generated float step kernel (expf, expm1f, logf,
-    log1pf, tanhf, sinf, cosf, sqrtf, ...), counted in its C source (the kernel is straight-line
-    code: every call in it runs once per step), and those of the kernel of the constants of the
+    log1pf, tanhf, sinf, cosf, sqrtf, ...; the kernels' own fxt__expf, ... counted as the calls they
+    replace), counted in its C source (the kernel is straight-line code: every call in it runs once
+    per step), and those of the kernel of the constants of the
     parameters and dt, which runs only when dt or those parameters change;
   * ns per fxt_quav_step on the host, double and float (gcc -O2): the median of all rounds of
     ``--host-runs`` processes per build, new and baseline processes interleaved, each process
@@ -99,6 +100,8 @@ OUTSIDE_FXTSYM = (("fxtsym practical step + mix, -O2 (before issue 19)", 9231),
 LIBM = ("exp", "expm1", "exp2", "log", "log1p", "log2", "log10", "pow", "tanh", "sinh", "cosh", "sin", "cos",
         "tan", "asin", "acos", "atan", "atan2", "asinh", "acosh", "atanh", "erf", "erfc", "cbrt", "hypot", "sqrt")
 CASADI_HELPERS = {"casadi_log1p": "log1p", "casadi_expm1": "expm1"}
+#: the float kernels' own functions (fxtsym/codegen/fmath.py), counted as the calls they replace
+OWN_FLOAT_MATH = {"fxt__expf": "exp", "fxt__expm1f": "expm1", "fxt__logf": "log"}
 
 
 # --------------------------------------------------------------------------- baseline from git
@@ -165,7 +168,7 @@ def transcendental_calls(gen: Path, precision: str = "float", name: str = STEP_K
         n = len(re.findall(r"\b" + name + suffix + r"\(", body))
         if n:
             calls[name + suffix] += n
-    for helper, name in CASADI_HELPERS.items():
+    for helper, name in list(CASADI_HELPERS.items()) + list(OWN_FLOAT_MATH.items()):
         n = len(re.findall(r"\b" + helper + r"\(", body))
         if n:
             calls[name + suffix] += n

@@ -32,7 +32,7 @@ def main(argv=None) -> int:
     ok = True
     with tempfile.TemporaryDirectory(prefix="fxt-fmath-") as tmp:
         src = Path(tmp, "fxt_fmath.c")
-        src.write_text("#include <stdint.h>\n" + fmath.c_source())
+        src.write_text(fmath.c_source())
         exe = Path(tmp, "fxt_fmath_check")
         subprocess.run([HOST_CC, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2",
                         f'-DFXT_FMATH_SOURCE="{src}"', str(HERE / "drivers" / "fxt_fmath_check.c"), "-lm",

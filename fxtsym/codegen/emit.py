@@ -333,7 +333,7 @@ def _own_float_math(src: str, basename: str) -> str:
         return src
     _check_log_arguments(src)
     anchor = f'#include "{basename}.h"\n'
-    return src.replace(anchor, anchor + "#include <stdint.h>\n\n" + fmath.c_source(used), 1)
+    return src.replace(anchor, anchor + "\n" + fmath.c_source(used), 1)
 
 
 _ASSIGN = re.compile(r"^\s*(\w+)=(.*);\s*$")

@@ -56,9 +56,11 @@ static int fxt__all_finite(const fxt_real *v, int n)
  *                   overflows to +inf) and 2^k applied in two factors, so that a subnormal result is rounded once
  *   fxt__expm1f(x): x clamped to [-20, 88] first (expm1(-20) rounds to -1; x > 88 gives expm1(88)):
  *                   the kernels call it only with x <= 0
- *   fxt__logf(x):   x a positive normal float (the kernels call it only on fmax(|v|, FLT_MIN), checked
+ *   fxt__logf(x):   x a positive normal float (the kernels call it only on max(|v|, FLT_MIN), checked
  *                   when the code is generated); log(+inf) gives 128 ln 2
  * A NaN argument of fxt__expf and fxt__expm1f gives NaN (the clamps are comparisons a NaN fails). */
+#include <stdint.h>
+
 typedef union { float f; uint32_t u; } fxt__fbits;
 
 /* exp(r) - 1 - r on |r| <= ln(2)/2, minimax (a macro: inlined even at -Os, and one definition for both) */
