@@ -20,7 +20,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-from fxtsym.codegen import fmath  # noqa: E402
+from fxtsym.codegen import emit, fmath  # noqa: E402
 from fxtsym.codegen.build import HOST_CC  # noqa: E402
 
 
@@ -32,7 +32,7 @@ def main(argv=None) -> int:
     ok = True
     with tempfile.TemporaryDirectory(prefix="fxt-fmath-") as tmp:
         src = Path(tmp, "fxt_fmath.c")
-        src.write_text(fmath.c_source())
+        src.write_text(fmath.c_source(emit.float_literal))
         exe = Path(tmp, "fxt_fmath_check")
         subprocess.run([HOST_CC, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2",
                         f'-DFXT_FMATH_SOURCE="{src}"', str(HERE / "drivers" / "fxt_fmath_check.c"), "-lm",

@@ -51,6 +51,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from . import fmath
+
 __all__ = ["emit_kernels", "emit_static_kernels", "float_literal", "double_literal", "postprocess",
            "check_kernel_source",
            "CODEGEN_OPTIONS", "MATH_FUNCTIONS"]
@@ -152,10 +154,9 @@ def emit_static_kernels(functions, precision: str) -> str:
                 raise ValueError(f"CasADi's header gives no {f.name()}_SZ_{what}")
             sizes.append(f"#define {f.name()}_SZ_{what} {m.group(1)}")
         out.append("\n".join(sizes))
-    own = [c for c, f in _own_math_names().items() if any(re.search(r"\b" + f + r"\(", items[k][1]) for k in keep)]
+    own = [c for c, f in fmath.FUNCTIONS.items() if any(re.search(r"\b" + f + r"\(", items[k][1]) for k in keep)]
     if own:                      # the kernels' own float math (:mod:`.fmath`), before the helpers that call it
-        from . import fmath
-        out.append(fmath.c_source(own).rstrip("\n"))
+        out.append(fmath.c_source(float_literal, own).rstrip("\n"))
     order = [name for kind, name, _ in _top_level_items(src) if name in keep]
     for name in order:
         kind, text = items[name]
@@ -312,15 +313,9 @@ def _strip_type_macros(text: str) -> str:
     return text
 
 
-def _own_math_names() -> dict:
-    from . import fmath
-    return fmath.FUNCTIONS
-
-
 def _own_float_math(src: str, basename: str) -> str:
     """Float only: the C library's expf, expm1f and logf become the kernels' own (:mod:`.fmath`), whose
     definitions are inserted after the header include when the code calls them."""
-    from . import fmath      # fmath renders its C with capi, which imports this module
     used = set()
 
     def ident(tok, text, end):
@@ -333,7 +328,7 @@ def _own_float_math(src: str, basename: str) -> str:
         return src
     _check_log_arguments(src)
     anchor = f'#include "{basename}.h"\n'
-    return src.replace(anchor, anchor + "\n" + fmath.c_source(used), 1)
+    return src.replace(anchor, anchor + "\n" + fmath.c_source(float_literal, used), 1)
 
 
 _ASSIGN = re.compile(r"^\s*(\w+)=(.*);\s*$")

@@ -28,11 +28,10 @@ repeats it on a sample of the floats and checks that the NumPy model (:func:`exp
 from __future__ import annotations
 
 import re
+import string
+from importlib import resources
 
 import numpy as np
-
-from .capi import render_template
-from .emit import float_literal
 
 __all__ = ["COEFFICIENTS", "ULP_BOUNDS", "FUNCTIONS", "c_source", "expf", "expm1f", "logf"]
 
@@ -50,15 +49,18 @@ ULP_BOUNDS = {"exp": 2.0, "expm1": 2.0, "log": 2.0}
 FUNCTIONS = {"expf": "fxt__expf", "expm1f": "fxt__expm1f", "logf": "fxt__logf"}
 
 
-def c_source(used=tuple(FUNCTIONS)) -> str:
+def c_source(literal, used=tuple(FUNCTIONS)) -> str:
     """The C text of the functions replacing the C library's ``used`` (names of :data:`FUNCTIONS`) and of
-    what they need, constants as float literals (no unused static function: ``-Wunused-function``)."""
-    vals = {k: float_literal(v) for k, v in COEFFICIENTS.items()}
+    what they need (no unused static function: ``-Wunused-function``), the constants written by ``literal``
+    (:func:`fxtsym.codegen.emit.float_literal`; passed in, so that this module imports nothing of the
+    code generator, which imports it)."""
+    vals = {k: literal(v) for k, v in COEFFICIENTS.items()}
     vals.update({f"{k}_ulp": f"{v:g}" for k, v in ULP_BOUNDS.items()})
     need = {FUNCTIONS[u] for u in used}
     if need & {"fxt__expf", "fxt__expm1f"}:
         need |= {"FXT__EXP_POLY", "FXT__EXP_REDUCE"}
-    blocks = render_template("fxt_fmath.c.in", **vals).split("\n\n")
+    text = (resources.files("fxtsym.codegen") / "templates" / "fxt_fmath.c.in").read_text(encoding="utf-8")
+    blocks = string.Template(text).substitute(vals).split("\n\n")
     keep = [b for b in blocks
             if not (m := re.search(r"^(?:static float |#define )(\w+)\(", b, re.M)) or m.group(1) in need]
     return "\n\n".join(keep).rstrip("\n") + "\n\n"

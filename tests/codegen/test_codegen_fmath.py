@@ -19,7 +19,7 @@ FLT_MIN = 1.1754943508222875e-38
 @pytest.fixture(scope="module")
 def checker(tmp_path_factory):
     d = tmp_path_factory.mktemp("fmath")
-    (d / "fxt_fmath.c").write_text(fmath.c_source())
+    (d / "fxt_fmath.c").write_text(fmath.c_source(emit.float_literal))
     exe = d / "fxt_fmath_check"
     subprocess.run([HOST_CC, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2",
                     f'-DFXT_FMATH_SOURCE="{d / "fxt_fmath.c"}"', str(CODEGEN_DIR / "drivers" / "fxt_fmath_check.c"),
