@@ -31,7 +31,8 @@ def test_float_library_builds_for_m4f_with_single_precision_only(gen_dir, tmp_pa
     require_m4f(need_qemu=False)
     objs = B.compile_m4f_objects(gen_dir, tmp_path)
     ext = B.check_single_precision(objs)
-    assert {"expf", "expm1f", "logf"} <= set(ext)
+    assert {"sinf", "cosf"} <= set(ext)                   # single-precision libm
+    assert not {"expf", "expm1f", "logf"} & set(ext)      # the kernels' own (fxtsym.codegen.fmath) instead
     for obj in objs:
         out = subprocess.run(["arm-none-eabi-size", "-A", str(obj)], capture_output=True, text=True,
                              check=True).stdout
