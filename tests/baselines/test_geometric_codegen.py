@@ -203,4 +203,4 @@ def test_float_library_with_mixer_builds_for_m4f_in_single_precision(gen, tmp_pa
     require_m4f(need_qemu=False)
     objs = B.compile_m4f_objects(gen["paper_vehicle_geometric"], tmp_path)
     ext = B.check_single_precision(objs)
-    assert {"expm1f", "sinf", "cosf"} <= set(ext), ext
+    assert {"sinf", "cosf"} <= set(ext) and "expm1f" not in ext, ext   # expm1: the kernels' own (fmath)
