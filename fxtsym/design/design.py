@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from ..scenarios.loader import from_dict
 from ..scenarios.model import Scenario
 from . import rules as R
-from .bandwidth import RATE_PHASE_MARGIN_DEG, Bandwidths, bandwidths, collective, hover_authority, rotor_geometry, thrust_headroom
+from .bandwidth import POSITION_SEPARATION, RATE_PHASE_MARGIN_DEG, Bandwidths, bandwidths, collective, hover_authority, rotor_geometry, thrust_headroom
 from .requirements import COM_OFFSET_FRACTION, FORCE_FRACTION, DesignError, Requirements
 
 __all__ = ["Design", "design", "VARIANTS", "CIRCLE_RADIUS", "CIRCLE_HZ", "CIRCLE_HEIGHT"]
@@ -61,6 +61,22 @@ class Design:
     bandwidths: Bandwidths
     conditions: list = field(default_factory=list)
     requirements: Requirements = Requirements()
+    prediction: object = None
+
+    @property
+    def prediction_lines(self) -> list:
+        """The flight prediction of ``fxtsym verify`` (:mod:`fxtsym.verify.flight_margin`) in words ([] if not made)."""
+        p = self.prediction
+        if p is None:
+            return []
+        if isinstance(p, str):
+            return [f"flight prediction: not made ({p})"]
+        lag, rate = self.scenario.vehicle.rotors.time_constant, self.scenario.simulation.control_rate
+        return [f"flight prediction (linearised sampled loop about hover): {'stable' if p.stable else 'UNSTABLE'}, "
+                f"spectral radius {p.spectral_radius:.6f}; largest stable motor lag {1e3 * p.largest_stable_lag:.4g} ms "
+                f"(the vehicle's {1e3 * lag:g} ms), lowest stable control rate {p.lowest_stable_rate:.4g} Hz (designed "
+                f"{rate:g} Hz); reaching gain margin c* = {p.reaching_gain_margin:.3g}"] + [
+                f"flight prediction warning: {w}" for w in p.warnings]
 
     @property
     def unmet(self) -> list:
@@ -95,7 +111,7 @@ def _arm(vehicle) -> float:
 
 
 def design(vehicle, requirements: Requirements | None = None, variant: str = "practical", *,
-           name: str = "designed", strict: bool = False) -> Design:
+           name: str = "designed", strict: bool = False, predict: bool = True) -> Design:
     """Design the practical variant for ``vehicle`` (module docstring).
 
     Parameters
@@ -108,6 +124,10 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
         ``"practical"`` (the flight-ready variant; the only one designed).
     name : str
         The scenario's name.
+    predict : bool
+        Linearise the designed loop about hover (``fxtsym verify``'s flight prediction,
+        :func:`fxtsym.verify.flight_margin.predict`: zero-order hold, motor lag) and refuse a design it predicts
+        unstable; its margins are in ``Design.prediction``.
     strict : bool
         Refuse (DesignError) when a paper's gain condition does not hold for the result; otherwise such a
         condition is in ``Design.unmet`` (the fixed-time guarantee it gives does not apply: typically (8) on
@@ -134,7 +154,7 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     sJ, sm = R.model_error_scale(req.inertia_error), R.model_error_scale(req.mass_error)
     k_rate = bw.rate_pole * sJ
     w_att = bw.attitude * sJ
-    w_pos = min(bw.position * sm, w_att / 2.0)
+    w_pos = min(bw.position * sm, w_att / POSITION_SEPARATION)
 
     # -- 2. the disturbances to reject -------------------------------------------------------------------
     # rounded to 4 significant digits: they are written as exact decimals in the scenario's signals
@@ -168,17 +188,12 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
     bM, bm, lam_b, beta_rule = R.surface_gains(w_pos)
     K_s, Ks_rule = R.reaching_gain(delta_s)
     eps_s, eps_rule = R.boundary_layer(K_s, bM)
-    k_i, i_lim, (ki_rule, ilim_rule) = R.integral(bM, req.mass_error, d2_bound, g)
+    k_i, i_lim, (ki_rule, ilim_rule) = R.integral(bM, gamma, req.mass_error, d2_bound, g)
     alpha = min(auth["alpha_x"], auth["alpha_y"]) * (1 - req.inertia_error)
     s_lin, s_mar, s_rule = R.attitude_s_saturation(max(K0), alpha)
     r_lin, r_mar, r_rule = R.attitude_rate_saturation(k_eps, 0.5)
     odd, odd_rule = R.omega_d_dot_cutoff(gamma)
-    # (8) on (53): K0 > 2 delta3/mu(lambda_omega), delta3 the torque over the smallest inertia the model allows
-    J = vehicle.inertia
-    d3_acc = torque / (min(J[0][0], J[1][1]) * (1 - req.inertia_error))
-    need_K0 = 2 * d3_acc / R.mu(R.LAMBDA_OMEGA)
-    rules[("position", "K_s")] = Ks_rule + f"; delta_s = force {force:.3g} + wind drag {wind_acc:.3g} + mass error " \
-                                           f"{req.mass_error:g} g"
+    rules[("position", "K_s")] = Ks_rule + f"; delta_s = force {force:.3g} + wind drag {wind_acc:.3g} m/s^2"
     rules[("position", "beta_M")] = beta_rule + (f"; position bandwidth {bw.position:.4g} rad/s ({bw.position_limit}) / "
                                                  f"(1 + mass error {req.mass_error:g})")
     rules[("position", "beta_m")] = "(16): the paper's beta_m/beta_M = 1/3 (beta_M > beta_m > 0)"
@@ -258,7 +273,21 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
         if bad:
             a, c = bad[0]
             raise DesignError(_unmet_line(a, c))
-    return Design(scn, rules, bw, conds, req)
+    prediction = None
+    if predict:
+        from ..verify.flight_margin import NotLinearisable, predict as predict_flight
+        try:
+            prediction = predict_flight(scn)
+        except NotLinearisable as exc:
+            prediction = str(exc).splitlines()[0] if str(exc) else "not linearisable"
+        else:
+            if not prediction.stable:
+                raise DesignError(f"the designed loop is predicted unstable about hover (spectral radius "
+                                  f"{prediction.spectral_radius:.6f} >= 1): the requirement control rate "
+                                  f"{req.control_rate:g} Hz against the lowest stable {prediction.lowest_stable_rate:.4g} Hz, "
+                                  f"the motor lag {1e3 * ro.time_constant:g} ms against the largest stable "
+                                  f"{1e3 * prediction.largest_stable_lag:.4g} ms")
+    return Design(scn, rules, bw, conds, req, prediction)
 
 
 def _unmet_line(axis, c) -> str:
