@@ -3,6 +3,7 @@ simulations.
 
 The calls (values in, values out; a folder is written only where the caller names one):
 
+* :func:`design`         an airframe (a preset, a vehicle file, ``rotorpy:NAME``) -> a designed scenario
 * :func:`load_scenario`  a scenario file, a shipped scenario's name or TOML text -> :class:`Scenario`
 * :func:`generate`       a scenario -> C99 (double, float), CasADi Functions and manifest in a folder
 * :func:`verify`         the paper audit, the phi certificate, the scenario's gains, bounds and airframe
@@ -22,11 +23,11 @@ The package is laid out as the pipeline; data flows one way (``tests/test_layout
 :mod:`fxtsym.campaign`, :mod:`fxtsym.integrations` -> :mod:`fxtsym.api` -> :mod:`fxtsym.cli`.
 Heavy libraries (CasADi, SymPy) are imported on first use, so that ``fxtsym --help`` stays fast.
 """
-from .api import Flight, FlightMetrics, Generated, campaign, generate, load, load_scenario, simulate, verify
+from .api import Flight, FlightMetrics, Generated, campaign, design, generate, load, load_scenario, simulate, verify
 from .core.errors import FxtError, InputError, PlantError, ScenarioError
 from .core.version import __version__
 
-__all__ = ["load_scenario", "generate", "verify", "simulate", "campaign", "load", "Scenario", "Flight",
+__all__ = ["design", "load_scenario", "generate", "verify", "simulate", "campaign", "load", "Scenario", "Flight",
            "FlightMetrics", "Generated", "tau", "phi", "h", "FxtError", "InputError", "PlantError", "ScenarioError",
            "__version__"]
 

@@ -15,7 +15,53 @@ from pathlib import Path
 
 from .results import Flight, FlightMetrics, Generated
 
-__all__ = ["load_scenario", "generate", "verify", "simulate", "campaign", "load"]
+__all__ = ["design", "load_scenario", "generate", "verify", "simulate", "campaign", "load"]
+
+
+def design(vehicle, requirements=None, *, name=None, strict: bool = False):
+    """Design the flight-ready controller's gains and limits for an airframe, each by a stated rule.
+
+    Parameters
+    ----------
+    vehicle : str, pathlib.Path or fxtsym.scenarios.model.Vehicle
+        A preset (``"crazyflie"``, ``"crazyflie21"``, ``"hummingbird"``, ``"hexacopter"``, ``"stretched_x"``,
+        ``"paper_vehicle"``), a vehicle file, ``"rotorpy:NAME"`` (one of RotorPy's vehicles, converted; needs the
+        ``rotorpy`` extra), or a Vehicle with rotors.
+    requirements : fxtsym.design.Requirements or None
+        The control rate, the disturbance and wind to reject, the model error to tolerate (default:
+        ``Requirements()``, with the rotors' drag of a RotorPy vehicle).
+    name : str or None
+        The scenario's name (default: ``<vehicle>_designed``).
+    strict : bool
+        Refuse a design for which one of the paper's gain conditions does not hold.
+
+    Returns
+    -------
+    fxtsym.design.Design
+        ``scenario`` (a complete :class:`Scenario`), ``rules`` (the rule of every chosen value),
+        ``bandwidths``, ``conditions``, ``prediction``; ``to_toml()`` writes it with each rule beside its value.
+
+    Raises
+    ------
+    fxtsym.design.DesignError
+        A requirement no gains meet: which one, and by how much.
+    """
+    from ..design import Requirements, design as run_design
+    from ..scenarios.model import Vehicle
+    from ..scenarios.vehicles import load_vehicle_file
+    drag = None
+    if isinstance(vehicle, Vehicle):
+        label, veh = "vehicle", vehicle
+    elif isinstance(vehicle, str) and vehicle.startswith("rotorpy:"):
+        from ..integrations.rotorpy_vehicles import rotorpy_vehicle
+        vf, drag = rotorpy_vehicle(vehicle[len("rotorpy:"):])
+        label, veh = vf.name, vf.vehicle
+    else:
+        vf = load_vehicle_file(vehicle)
+        label, veh = vf.name, vf.vehicle
+    if requirements is None:
+        requirements = Requirements(drag=drag)
+    return run_design(veh, requirements, name=name or f"{label}_designed", strict=strict)
 
 
 def load_scenario(source=None, *, check_gains: bool = True):

@@ -8,7 +8,6 @@ A requirement no gains can meet is one line naming it and by how much, exit stat
 """
 from __future__ import annotations
 
-import re
 import sys
 
 HELP = "design the practical controller's gains for a vehicle -> a complete scenario file, each value's rule beside it"
@@ -55,31 +54,14 @@ def _pairs(items, keys, flag):
 
 
 def rotorpy_vehicle(name: str):
-    """A VehicleFile of RotorPy's ``rotorpy.vehicles.<name>_params`` and its rotor drag at hover (N/(m/s))."""
-    import importlib
-    import math
-
+    """A VehicleFile of RotorPy's ``rotorpy.vehicles.<name>_params`` and its rotor drag at hover (N/(m/s));
+    errors name the flag."""
     from ..core.errors import InputError
-    if not re.fullmatch(r"[a-z][a-z0-9_]{0,40}", name):
-        raise InputError(f"--vehicle rotorpy:{name}; rule: rotorpy:NAME with NAME a RotorPy vehicle (crazyflie, "
-                         f"hummingbird)")
+    from ..integrations.rotorpy_vehicles import rotorpy_vehicle as convert
     try:
-        import rotorpy.vehicles as rv
-    except ImportError:
-        raise InputError("--vehicle rotorpy:... needs RotorPy: pip install 'fxtsym[rotorpy]'") from None
-    import pkgutil
-    names = sorted(m.name[:-7] for m in pkgutil.iter_modules(rv.__path__) if m.name.endswith("_params"))
-    if name not in names:
-        raise InputError(f"--vehicle rotorpy:{name}: RotorPy has no vehicle {name!r}; rule: one of {', '.join(names)}")
-    qp = importlib.import_module(f"rotorpy.vehicles.{name}_params").quad_params
-    from ..integrations.rotorpy import vehicle_from_quad_params
-    from ..scenarios.vehicles import vehicle_from_dict
-    conv = vehicle_from_quad_params(qp)
-    vf = vehicle_from_dict({"name": name, "source": f"RotorPy rotorpy.vehicles.{name}_params (quad_params)",
-                            "vehicle": conv["vehicle"]}, f"rotorpy:{name}")
-    n = qp["num_rotors"]
-    w_h = math.sqrt(qp["mass"] * 9.81 / (n * qp["k_eta"]))
-    return vf, float(n * qp.get("k_d", 0.0) * w_h)
+        return convert(name)
+    except InputError as exc:
+        raise InputError(f"--vehicle {exc}") from None
 
 
 def run(args) -> int:
