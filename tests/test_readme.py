@@ -46,13 +46,14 @@ def test_the_readme_example_runs_as_written(tmp_path):
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
     assert (tmp_path / "controller" / "manifest.json").is_file()
+    assert "[controller]" in r.stdout and "  # P" in r.stdout, "the designed scenario with its rules is printed"
     got = re.search(r"\|e_p\| < 5 cm from t = ([0-9.]+) s, RMS after 3 s ([0-9.]+) mm", r.stdout)
     assert got, r.stdout
-    from fxtsym import scenarios
+    import fxtsym
     from fxtsym.sim import engine, metrics
     from fxtsym.sim.artifacts import load_artifacts
-    ref = metrics.metrics(engine.simulate(scenarios.load(scenarios.shipped("paper_vehicle_practical")),
-                                          load_artifacts(tmp_path / "controller"), backend="casadi"))
+    scenario = fxtsym.design("hummingbird").scenario          # the design is deterministic
+    ref = metrics.metrics(engine.simulate(scenario, load_artifacts(tmp_path / "controller"), backend="casadi"))
     assert float(got.group(1)) == pytest.approx(ref["t_track_5cm"], abs=0.01)
     assert float(got.group(2)) == pytest.approx(1e3 * ref["ep_rms_after_3s"], rel=1e-3, abs=0.01)
 
