@@ -39,6 +39,16 @@ def test_docs_pages_are_short_and_linked():
             assert f"docs/{page.name}" in text, f"the README does not link docs/{page.name}"
 
 
+def test_every_relative_link_of_the_readme_and_docs_exists():
+    pages = [README] + sorted((REPO / "docs").glob("*.md"))
+    missing = []
+    for page in pages:
+        for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", page.read_text(encoding="utf-8")):
+            if "://" not in target and not (page.parent / target).exists():
+                missing.append(f"{page.relative_to(REPO)} -> {target}")
+    assert not missing, missing
+
+
 def test_the_readme_example_runs_as_written(tmp_path):
     require_tool("gcc", "gcc")
     code = readme_example()
