@@ -21,7 +21,7 @@ from ..quadrotor import controller as _quadrotor_controller
 __all__ = ["BASELINES", "VARIANTS", "controller_module", "controller_for", "param_rules"]
 
 #: baseline variant -> module (relative to this package) implementing the controller protocol
-BASELINES: dict[str, str] = {"geometric": ".geometric"}
+BASELINES: dict[str, str] = {"geometric": ".geometric", "cascaded": ".cascaded"}
 
 #: every variant a scenario can choose
 VARIANTS = tuple(_quadrotor_controller.VARIANTS) + tuple(BASELINES)

@@ -70,8 +70,10 @@ import math
 
 import casadi as ca
 
+from ..core.limits import clip_norm
 from ..core.so3 import quat_normalize, quat_to_rot, rot_to_quat, skew, vee
 from ..quadrotor import controller as _qc
+from ..quadrotor import practical as _pr
 from ..quadrotor.desired import desired_attitude
 from ..quadrotor.rules import P as _P, Rule as _Rule
 
@@ -128,15 +130,43 @@ PARAM_RULES = tuple(
     + [_Rule("reference_derivative_cutoff_nonneg", _P("reference_derivative_cutoff") >= 0,
              "reference_derivative_cutoff >= 0", "jerk/snap filter", "reference_derivative_cutoff", kind="gain")])
 
+#: the parameters of the form as flown (``[geometric] form = "flown"``), after Lee's
+FLOWN_PARAMS = (("position_error_max", 1), ("max_tilt", 1), ("thrust_headroom", 1), ("k_i_per_mass", 1),
+                ("integral_limit", 1))
+UNITS.update({
+    "position_error_max": "m, |e_p| beyond which the position error is saturated (flown form)",
+    "max_tilt": "rad, largest angle of the commanded force from the vertical (flown form)",
+    "thrust_headroom": "fraction of (f_max - f_min) per rotor kept free for torque (flown form)",
+    "k_i_per_mass": "1/s^3, position integral gain per unit mass (flown form)",
+    "integral_limit": "m/s^2, bound of each component of the integral's acceleration (flown form)",
+    "pos_int": "m/s^2, the integral's acceleration k_i/m int sat(e_p) dt (flown form)",
+    "demand": "thrust (N) and torque (N m) before the collective-thrust clamp (flown form)",
+})
+ENVELOPE["pos_int"] = (-1e4, 1e4)
+PARAM_RULES = PARAM_RULES + tuple(
+    [_Rule("position_error_max_positive", _P("position_error_max") > 0, "position_error_max > 0", "flown form",
+           "position_error_max", kind="gain"),
+     _Rule("k_i_per_mass_nonneg", _P("k_i_per_mass") >= 0, "k_i_per_mass >= 0", "flown form", "k_i_per_mass",
+           kind="gain"),
+     _Rule("integral_limit_nonneg", _P("integral_limit") >= 0, "integral_limit >= 0", "flown form", "integral_limit",
+           kind="gain")])
+
 #: below this commanded force (N) the desired direction is undefined: Omega_c = Omega_c' = 0
 FORCE_MIN = 1e-6
 
 E3 = ca.DM([0, 0, 1])
 
 
-def layout(rotors: bool = False) -> dict:
-    """The vector layout, with the rotor fields of :mod:`fxtsym.quadrotor.controller` when ``rotors``."""
+def layout(rotors: bool = False, flown: bool = False) -> dict:
+    """The vector layout, with the rotor fields of :mod:`fxtsym.quadrotor.controller` when ``rotors`` and the
+    fields of the form as flown (:data:`FLOWN_PARAMS`, the integral in the state, ``demand``) when ``flown``."""
+    if flown and not rotors:
+        raise ValueError("[geometric] form = 'flown' needs [vehicle.rotors]: its thrust limits come from the rotors")
     out = {k: list(v) for k, v in LAYOUT.items()}
+    if flown:
+        out["params"] += list(FLOWN_PARAMS)
+        out["state"].insert(len(out["state"]) - 1, ("pos_int", 3))
+        out["command"].insert(2, ("demand", 4))
     if rotors:
         out["params"] += list(_qc.ROTOR_PARAMS)
         out["rotor_command"] = list(_qc.ROTOR_COMMAND)
@@ -147,8 +177,13 @@ def variant_of(scenario) -> str:
     return VARIANT
 
 
+def _is_flown(scenario) -> bool:
+    gm = getattr(scenario, "geometric", None)
+    return gm is not None and getattr(gm, "form", "paper25") == "flown"
+
+
 def layout_for(scenario) -> dict:
-    return layout(getattr(getattr(scenario, "vehicle", None), "rotors", None) is not None)
+    return layout(getattr(getattr(scenario, "vehicle", None), "rotors", None) is not None, _is_flown(scenario))
 
 
 def _clamp(v, name):
@@ -197,18 +232,21 @@ def _step_expressions(P, X, SP, Y, dt, lay):
     snap = lowpass(X["snap_d"], (jerk - X["jerk_d"]) / dt, "snap_d")
     psi_ddot = lowpass(X["psi_d_ddot"], (psi_dot - X["psi_d_dot_prev"]) / dt, "psi_d_ddot")
 
-    # position loop, in fxtsym's frame (module docstring)
-    A = -k_x * e_p - k_v * e_v + m * g * E3 + m * a_d
     b3 = R @ E3
-    f = ca.dot(A, b3)
-
-    # the nominal model's derivatives of A (module docstring)
     b3_dot = R @ ca.cross(Om, E3)
-    ev_dot = (f / m) * b3 - g * E3 - a_d
-    A_dot = -k_x * e_v - k_v * ev_dot + m * jerk
-    f_dot = ca.dot(A_dot, b3) + ca.dot(A, b3_dot)
-    ev_ddot = (f_dot / m) * b3 + (f / m) * b3_dot - jerk
-    A_ddot = -k_x * ev_dot - k_v * ev_ddot + m * snap
+    if "position_error_max" in P:
+        A, A_dot, A_ddot, f, f_raw, pos_int = _flown_position(P, X, e_p, e_v, a_d, jerk, snap, b3, b3_dot, dt)
+    else:
+        # position loop, in fxtsym's frame (module docstring)
+        A = -k_x * e_p - k_v * e_v + m * g * E3 + m * a_d
+        f = ca.dot(A, b3)
+
+        # the nominal model's derivatives of A (module docstring)
+        ev_dot = (f / m) * b3 - g * E3 - a_d
+        A_dot = -k_x * e_v - k_v * ev_dot + m * jerk
+        f_dot = ca.dot(A_dot, b3) + ca.dot(A, b3_dot)
+        ev_ddot = (f_dot / m) * b3 + (f / m) * b3_dot - jerk
+        A_ddot = -k_x * ev_dot - k_v * ev_ddot + m * snap
 
     R_c, R_c1, R_c2, ok = _direction_derivatives(A, A_dot, A_ddot, psi_d, psi_dot, psi_ddot)
     use = ca.logic_and(ok, P["desired_rates_model"] > 0.5)
@@ -226,13 +264,64 @@ def _step_expressions(P, X, SP, Y, dt, lay):
     M = (-P["k_R"] * e_R - P["k_Omega"] * e_Om + ca.cross(Om, J @ Om)
          - J @ (skew(Om) @ (RtRc @ Om_c) - RtRc @ Om_c_dot))
 
-    state_next = _qc.pack("state", {
-        "a_d_prev": a_d, "jerk_d": jerk, "snap_d": snap, "psi_d_dot_prev": psi_dot, "psi_d_ddot": psi_ddot,
-        "initialized": 1}, lay)
-    command = _qc.pack("command", {
-        "thrust": f, "torque": M, "e_p": e_p, "e_v": e_v, "e_R": e_R, "q_e": rot_to_quat(R_e), "e_omega": e_Om,
-        "omega_d": Om_c, "omega_d_dot": Om_c_dot}, lay)
+    xs = {"a_d_prev": a_d, "jerk_d": jerk, "snap_d": snap, "psi_d_dot_prev": psi_dot, "psi_d_ddot": psi_ddot,
+          "initialized": 1}
+    cs = {"thrust": f, "torque": M, "e_p": e_p, "e_v": e_v, "e_R": e_R, "q_e": rot_to_quat(R_e), "e_omega": e_Om,
+          "omega_d": Om_c, "omega_d_dot": Om_c_dot}
+    if "position_error_max" in P:
+        xs["pos_int"] = pos_int
+        cs["demand"] = ca.vertcat(f_raw, M)
+    state_next = _qc.pack("state", xs, lay)
+    command = _qc.pack("command", cs, lay)
     return state_next, command
+
+
+def _flown_force(P, e_p, e_v, z, a_d):
+    """The flown form's commanded force: A = m limit(-k_x/m sat(e_p) - k_v/m e_v - z + g e3 + a_d), with sat the
+    norm clip at ``position_error_max`` and limit the collective range and tilt limit of the practical
+    variant's P4 (:func:`fxtsym.quadrotor.practical.limit_acceleration`, vertical first); also the unlimited A."""
+    m = P["mass"]
+    e_sat = clip_norm(e_p, P["position_error_max"])
+    u = -P["k_x_per_mass"] * e_sat - P["k_v_per_mass"] * e_v - z + P["gravity"] * E3 + a_d
+    return m * _pr.limit_acceleration(u, P), m * u, e_sat
+
+
+def _flown_position(P, X, e_p, e_v, a_d, jerk, snap, b3, b3_dot, dt):
+    """The flown form's position loop (module docstring): A, A', A'' (forward-mode AD through the limits, along
+    the nominal model), the thrust (A . b3 in the collective range), the thrust before that clamp, and the
+    next integral (conditional integration: frozen while a limit is active, then clamped)."""
+    m, g = P["mass"], P["gravity"]
+    names = [k for k, _ in FLOWN_PARAMS] + ["mass", "gravity", "k_x_per_mass", "k_v_per_mass", "rotor_thrust_min",
+                                            "rotor_thrust_max"]
+    psym = {k: ca.SX.sym(k) for k in names}
+    x = ca.SX.sym("x", 12)                  # e_p, e_v, z, a_d
+    xd = ca.SX.sym("xd", 12)
+    xdd = ca.SX.sym("xdd", 12)
+    A_s, _, _ = _flown_force(psym, x[0:3], x[3:6], x[6:9], x[9:12])
+    A1_s = ca.jtimes(A_s, x, xd)
+    A2_s = ca.jtimes(A1_s, x, xd) + ca.jtimes(A_s, x, xdd)
+    pv = ca.vertcat(*[psym[k] for k in names])
+    F = ca.Function("flown_force", [x, xd, xdd, pv], [A_s, A1_s, A2_s])
+    pval = ca.vertcat(*[P[k] for k in names])
+
+    z = X["pos_int"]
+    A, A_raw, e_sat = _flown_force(P, e_p, e_v, z, a_d)
+    lo, hi = _pr.collective_range(P)
+    f_raw = ca.dot(A, b3)
+    f = ca.fmin(ca.fmax(f_raw, lo), hi)
+    limited = ca.sumsqr(A - A_raw) > 1e-18 * (1.0 + ca.sumsqr(A_raw))
+    z_rate = ca.if_else(limited, ca.DM.zeros(3), P["k_i_per_mass"] * e_sat)
+    lim = P["integral_limit"]
+    z_next = ca.fmin(ca.fmax(z + z_rate * dt, -lim), lim)
+    ev_dot = (f / m) * b3 - g * E3 - a_d
+    x0 = ca.vertcat(e_p, e_v, z, a_d)
+    x1 = ca.vertcat(e_v, ev_dot, z_rate, jerk)
+    _, A_dot, _ = F(x0, x1, ca.DM.zeros(12), pval)
+    f_dot = ca.dot(A_dot, b3) + ca.dot(A, b3_dot)
+    ev_ddot = (f_dot / m) * b3 + (f / m) * b3_dot - jerk
+    x2 = ca.vertcat(ev_dot, ev_ddot, ca.if_else(limited, ca.DM.zeros(3), P["k_i_per_mass"] * e_v), snap)
+    _, _, A_ddot = F(x0, x1, x2, pval)
+    return A, A_dot, A_ddot, f, f_raw, z_next
 
 
 def _symbols(lay):
@@ -261,8 +350,10 @@ def build_reset(scenario=None, precision: str = "double") -> ca.Function:
     lay = layout_for(scenario)
     p = ca.SX.sym("params", _qc.size("params", lay))
     z3 = ca.DM.zeros(3)
-    x = _qc.pack("state", {"a_d_prev": z3, "jerk_d": z3, "snap_d": z3, "psi_d_dot_prev": 0, "psi_d_ddot": 0,
-                           "initialized": 0}, lay)
+    xs = {"a_d_prev": z3, "jerk_d": z3, "snap_d": z3, "psi_d_dot_prev": 0, "psi_d_ddot": 0, "initialized": 0}
+    if any(k == "pos_int" for k, _ in lay["state"]):
+        xs["pos_int"] = z3
+    x = _qc.pack("state", xs, lay)
     return ca.Function("quav_reset_geometric", [p], [x], ["params"], ["state"])
 
 
@@ -282,6 +373,10 @@ def default_params(scenario) -> dict:
         "k_Omega": [gm.k_Omega], "reference_derivative_cutoff": [gm.reference_derivative_cutoff],
         "desired_rates_model": [1.0 if gm.desired_rates == "model" else 0.0],
     }
+    if gm.form == "flown":
+        vals.update({"position_error_max": [gm.position_error_max], "max_tilt": [math.radians(gm.max_tilt_deg)],
+                     "thrust_headroom": [gm.thrust_headroom], "k_i_per_mass": [gm.k_i_per_mass],
+                     "integral_limit": [gm.integral_limit]})
     lay = layout_for(scenario)
     if "rotor_command" in lay:
         vals.update(_qc.rotor_param_values(v))

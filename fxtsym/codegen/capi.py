@@ -496,6 +496,8 @@ GROWTH_DOC = {
                   "\"Variant\")."),
     "geometric": ("  This is the geometric\n *  baseline (Lee, Leok, McClamroch), not the paper's law: thrust and torque grow "
                   "linearly with the\n *  errors; saturate them to the actuators' limits (README.md, \"Variant\")."),
+    "cascaded": ("  This is the cascaded\n *  baseline (PX4's structure), not the paper's law: its thrust and torque stay within "
+                 "the rotors'\n *  limits (README.md, \"Variant\")."),
 }
 
 

@@ -391,6 +391,8 @@ GROWTH_MD = {
                   "torque are the wrench the rotors can give (section \"Variant\" below)."),
     "geometric": ("This is the geometric baseline, not the paper's law: its thrust and torque grow linearly with\n"
                   "the errors, so **saturate them to your actuators' limits** (section \"Variant\" below)."),
+    "cascaded": ("This is the cascaded baseline, not the paper's law: its demand is bounded for any error, and its\n"
+                 "thrust and torque are the wrench the rotors can give (section \"Variant\" below)."),
 }
 
 
@@ -421,6 +423,17 @@ def _variant_markdown(p: Plan) -> str:
             "`a_d`, cut-off `reference_derivative_cutoff`); `desired_rates_model` = 0 sets both to 0.  The "
             "paper's position law (`FXT_LAW`) does not apply.  It has no disturbance estimate: a constant "
             "force disturbance d leaves a steady position error of about d/k_x.")
+    if p.variant == "cascaded":
+        parts.append(
+            "\n\n## Variant: cascaded (the PX4 / Crazyflie structure, not the paper's law)\n\n"
+            "`fxt_quav_step` runs the cascade of `fxtsym.baselines.cascaded`: a position P loop (`pos_p`) with the "
+            "velocity setpoint limited (`vel_max_xy`, `vel_max_z`, feedback before feed-forward), a velocity PID "
+            "(`vel_p`, `vel_i`, `vel_d`) with anti-windup, the thrust direction tilted at most `max_tilt` and "
+            "vertical thrust priority inside the collective range (`thrust_headroom`), a reduced-attitude P loop "
+            "(`att_p`, roll and pitch before yaw by `yaw_weight`), a body-rate PID (`rate_p`, `rate_i`, `rate_d`) "
+            "whose integral stops on the rotors' saturation.  The command's thrust and torque are the wrench the "
+            "rotors give (by the mixer's priority), `demand` the wrench asked for.  The paper's position law "
+            "(`FXT_LAW`) does not apply.")
     if "rotor_command" in p.structs:
         parts.append(
             "\n\n## Mixer\n\n"

@@ -85,7 +85,20 @@ GEOMETRIC = {
 }
 
 
+#: the sections that differ for the cascaded baseline (no sliding variables, no beta(t))
+CASCADED = {
+    "Errors and sliding variables":
+        "* `e_p = p - p_d`, `e_v = v - v_d`: measured minus desired.\n"
+        "* `q_e` is the unit quaternion of `R_d' R_b` (the full desired attitude, before the yaw weighting) "
+        "with `eta >= 0`; `omega_d` is the body-rate setpoint and `e_omega = omega - omega_d`.",
+    "Time, beta(t) and reset":
+        "The cascaded controller has no clock and no beta(t).  A reset (`fxt_quav_reset`) clears the velocity "
+        "and rate integrals and the D terms' filters.  Call the step at a fixed rate with that period as `dt`; "
+        "the command is meant to be held (zero-order hold) until the next call.",
+}
+
+
 def markdown(variant: str = "paper") -> str:
     """The conventions of a controller variant as Markdown subsections (### title)."""
-    alt = GEOMETRIC if variant == "geometric" else {}
+    alt = {"geometric": GEOMETRIC, "cascaded": CASCADED}.get(variant, {})
     return "\n\n".join(f"### {title}\n\n{alt.get(title, text)}" for title, text in SECTIONS)

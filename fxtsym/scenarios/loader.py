@@ -29,6 +29,7 @@ rules on the gains.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import stat
@@ -47,7 +48,7 @@ from ..quadrotor.controller import rotor_param_values
 from ..quadrotor.rotors import LAYOUT_ANGLES_DEG
 from . import expressions as X
 from .limits import timing
-from .model import (AttitudeGains, Controller, Differentiator, Disturbances, Geometric, Initial, Noise, PositionGains,
+from .model import (AttitudeGains, Cascaded, Controller, Differentiator, Disturbances, Geometric, Initial, Noise, PositionGains,
                     Practical, Rotors, Scenario, Simulation, Trajectory, Vehicle, Wind)
 
 __all__ = ["load", "from_dict", "default_path", "shipped"]
@@ -267,8 +268,8 @@ def load(path=None, *, check_gains: bool = True) -> Scenario:
 
 
 _SECTIONS = ("vehicle", "position", "attitude", "differentiator", "trajectory", "disturbances", "initial",
-             "simulation", "controller", "practical", "geometric")
-_OPTIONAL_SECTIONS = ("controller", "practical", "geometric")
+             "simulation", "controller", "practical", "geometric", "cascaded")
+_OPTIONAL_SECTIONS = ("controller", "practical", "geometric", "cascaded")
 
 
 def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenario:
@@ -338,8 +339,15 @@ def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenari
                                               "limits come from the rotors")
         if practical is None:
             raise r.err("practical", "missing section (controller.variant = 'practical' reads its limits there)")
+    if controller.variant == "cascaded" and vehicle.rotors is None:
+        raise r.err("controller.variant", "'cascaded' needs a [vehicle.rotors] section: its thrust limits come from "
+                                          "the rotors")
+    geometric = _geometric(r, data, controller)
+    if geometric is not None and geometric.form == "flown" and controller.variant == "geometric" \
+            and vehicle.rotors is None:
+        raise r.err("geometric.form", "'flown' needs a [vehicle.rotors] section: its thrust limits come from the rotors")
     scn = Scenario(name, str(file), vehicle, pos, att, diff, traj, dist, init, sim, controller, practical,
-                   _geometric(r, data, controller))
+                   geometric, _cascaded(r, data, controller))
     _check_controller(r, scn, check_gains)
     return scn
 
@@ -360,9 +368,12 @@ RULE_KEYS = {
 
 
 def _rule_key(member: str, variant: str) -> str:
+    own = variant if variant in ("geometric", "cascaded") else "practical"
+    if variant in ("geometric", "cascaded") and member in ("max_tilt", "thrust_headroom"):
+        return f"{own}.{'max_tilt_deg' if member == 'max_tilt' else member}"
     if member in RULE_KEYS:
         return RULE_KEYS[member]
-    return f"{'geometric' if variant == 'geometric' else 'practical'}.{member}"
+    return f"{own}.{member}"
 
 
 def _shown(member, vals):
@@ -465,11 +476,39 @@ def _geometric(r: _Reader, data, controller: Controller) -> Geometric | None:
         if controller.variant == "geometric":
             raise r.err(name, "missing section (controller.variant = 'geometric' reads its gains there)")
         return None
-    s = r.section(name, ("k_x_per_mass", "k_v_per_mass", "k_R", "k_Omega", "reference_derivative_cutoff",
-                         "desired_rates"))
-    return Geometric(r.number(s, name, "k_x_per_mass"), r.number(s, name, "k_v_per_mass"), r.number(s, name, "k_R"),
-                     r.number(s, name, "k_Omega"), r.number(s, name, "reference_derivative_cutoff", nonneg=True),
-                     r.choice(s, name, "desired_rates", ("model", "zero")))
+    flown_keys = ("position_error_max", "max_tilt_deg", "thrust_headroom", "k_i_per_mass", "integral_limit")
+    base = ("k_x_per_mass", "k_v_per_mass", "k_R", "k_Omega", "reference_derivative_cutoff", "desired_rates")
+    raw = data.get(name)
+    form = raw.get("form", "paper25") if isinstance(raw, dict) else "paper25"
+    s = r.section(name, base + (flown_keys if form == "flown" else ()), optional=("form",))
+    form = r.choice(s, name, "form", ("paper25", "flown")) if "form" in s else "paper25"
+    g = Geometric(r.number(s, name, "k_x_per_mass"), r.number(s, name, "k_v_per_mass"), r.number(s, name, "k_R"),
+                  r.number(s, name, "k_Omega"), r.number(s, name, "reference_derivative_cutoff", nonneg=True),
+                  r.choice(s, name, "desired_rates", ("model", "zero")), form)
+    if form != "flown":
+        return g
+    return dataclasses.replace(
+        g, position_error_max=r.number(s, name, "position_error_max"), max_tilt_deg=r.number(s, name, "max_tilt_deg"),
+        thrust_headroom=r.number(s, name, "thrust_headroom", nonneg=True),
+        k_i_per_mass=r.number(s, name, "k_i_per_mass", nonneg=True),
+        integral_limit=r.number(s, name, "integral_limit", nonneg=True))
+
+
+def _cascaded(r: _Reader, data, controller: Controller) -> Cascaded | None:
+    """``[cascaded]``: the cascaded baseline's gains and limits (required when controller.variant = 'cascaded')."""
+    name = "cascaded"
+    if name not in data:
+        if controller.variant == "cascaded":
+            raise r.err(name, "missing section (controller.variant = 'cascaded' reads its gains there)")
+        return None
+    vectors = ("pos_p", "vel_p", "vel_i", "vel_d", "vel_int_limit", "att_p", "rate_max", "rate_p", "rate_i",
+               "rate_d", "rate_int_limit")
+    scalars = ("vel_max_xy", "vel_max_z", "max_tilt_deg", "thrust_headroom", "yaw_weight", "derivative_cutoff")
+    s = r.section(name, vectors + scalars)
+    vals = {k: r.vector(s, name, k, 3) for k in vectors}
+    vals.update({k: r.number(s, name, k, nonneg=k == "thrust_headroom") for k in scalars})
+    # signs and ranges of each gain: the controller's parameter rules (fxtsym.baselines.cascaded.PARAM_RULES)
+    return Cascaded(**vals)
 
 
 def _noise(r: _Reader, sim_sec) -> Noise:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 import sympy as sp
 
-__all__ = ["T", "Rotors", "Vehicle", "Controller", "Practical", "Geometric", "Noise", "Wind", "PositionGains", "AttitudeGains", "Differentiator", "Trajectory", "Disturbances",
+__all__ = ["T", "Rotors", "Vehicle", "Controller", "Practical", "Geometric", "Cascaded", "Noise", "Wind", "PositionGains", "AttitudeGains", "Differentiator", "Trajectory", "Disturbances",
            "Initial", "Simulation", "Scenario", "replace", "field_names"]
 
 #: the time symbol of scenario expressions
@@ -75,6 +75,36 @@ class Geometric:
     k_Omega: float              # N m s/rad, angular-velocity gain
     reference_derivative_cutoff: float   # rad/s, low-pass of the reference's jerk, snap, psi_d'' (0: taken as 0)
     desired_rates: str          # "model": Omega_c, Omega_c' from the nominal model; "zero": both 0
+    # the form: "paper25" ([25] as printed: none of the keys below) | "flown" (as flight stacks fly it)
+    form: str = "paper25"
+    position_error_max: float = math.inf   # m, saturation of |e_p| (flown)
+    max_tilt_deg: float = 90.0             # degrees, tilt limit of the commanded force (flown)
+    thrust_headroom: float = 0.0           # fraction of each rotor's range kept for torque (flown)
+    k_i_per_mass: float = 0.0              # 1/s^3, position integral gain per unit mass (flown)
+    integral_limit: float = 0.0            # m/s^2, bound of the integral's acceleration per axis (flown)
+
+
+@dataclass(frozen=True)
+class Cascaded:
+    """``[cascaded]``: gains and limits of the cascaded baseline (PX4's structure, :mod:`fxtsym.baselines.cascaded`);
+    vectors are (x, y, z) or (roll, pitch, yaw)."""
+    pos_p: tuple                # 1/s
+    vel_p: tuple                # 1/s
+    vel_i: tuple                # 1/s^2
+    vel_d: tuple                # -
+    vel_int_limit: tuple        # m/s^2
+    vel_max_xy: float           # m/s
+    vel_max_z: float            # m/s
+    max_tilt_deg: float         # degrees
+    thrust_headroom: float      # fraction in [0, 0.5)
+    att_p: tuple                # 1/s
+    yaw_weight: float           # (0, 1]
+    rate_max: tuple             # rad/s
+    rate_p: tuple               # 1/s
+    rate_i: tuple               # 1/s^2
+    rate_d: tuple               # -
+    rate_int_limit: tuple       # rad/s^2
+    derivative_cutoff: float    # rad/s
 
 
 @dataclass(frozen=True)
@@ -170,6 +200,7 @@ class Scenario:
     controller: Controller = Controller()
     practical: Practical | None = None
     geometric: Geometric | None = None
+    cascaded: Cascaded | None = None
 
     # -- derived signals (exact, SymPy) ------------------------------------------------
     def d2_accel(self):
