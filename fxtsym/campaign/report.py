@@ -30,8 +30,9 @@ from .spec import DIMENSIONS, DIRECTIONS
 
 __all__ = ["write_report", "verify_bounds"]
 
-_COLORS = {"paper": "C3", "practical": "C0", "geometric": "C2"}
-_MARK = {"paper": "o", "practical": "s", "geometric": "^"}
+_COLORS = {"paper": "C3", "practical": "C0", "geometric": "C2", "geometric_flown": "C1", "cascaded": "C4",
+           "fixed_time": "C5"}
+_MARK = {"paper": "o", "practical": "s", "geometric": "^", "geometric_flown": "v", "cascaded": "D", "fixed_time": "P"}
 
 
 # ----------------------------------------------------------------------------- numbers

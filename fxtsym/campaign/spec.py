@@ -15,6 +15,9 @@ controller's model and the loop are sampled, and how::
     [variant_sections]                          # where a variant's own section comes from when the
     geometric = "paper_vehicle_geometric"       # base scenario lacks it ([geometric] gains, [practical] limits)
 
+    [variant_of]                                # optional: a label in ``variants`` that flies a registered
+    geometric_flown = "geometric"               # variant with its own section (variant_sections.<label>)
+
     [[group]]
     name = "position"
     position_error = { from = 0.01, to = 10.0, count = 13, spacing = "log" }    # m: a grid
@@ -63,7 +66,7 @@ DIRECTIONS = {
     "tilt_axis": ("tilt_deg", True),
 }
 #: the section a variant reads its own values from
-VARIANT_SECTION = {"practical": "practical", "geometric": "geometric"}
+VARIANT_SECTION = {"practical": "practical", "geometric": "geometric", "cascaded": "cascaded"}
 #: flights of one campaign (samples x variants), a guard against a typo in a count
 MAX_FLIGHTS = 1_000_000
 #: values of one grid
@@ -131,6 +134,11 @@ class Spec:
     converged_within: float | None
     converged_below: float
     groups: tuple
+    variant_of: dict = None      # label -> registered variant, for a label of ``variants`` that is not one
+
+    def variant(self, label: str) -> str:
+        """The registered variant a label of ``variants`` flies (the label itself unless ``[variant_of]`` maps it)."""
+        return (self.variant_of or {}).get(label, label)
 
     @property
     def n_samples(self) -> int:
@@ -144,6 +152,7 @@ class Spec:
         """The spec's values (for the campaign's identity and its report; paths as written)."""
         return {"name": self.name, "scenario": self.scenario_label, "variants": list(self.variants),
                 "variant_sections": {k: v.name for k, v in sorted(self.variant_sections.items())},
+                **({"variant_of": dict(sorted(self.variant_of.items()))} if self.variant_of else {}),
                 "seed": self.seed, "duration": self.duration, "converged_within": self.converged_within,
                 "converged_below": self.converged_below,
                 "groups": [{"name": g.name, "samples": g.samples, "flights": g.size,
@@ -285,7 +294,7 @@ def _group(file, i, g) -> Group:
 
 
 _TOP = ("name", "scenario", "variants", "seed", "duration", "converged_within", "converged_below", "variant_sections",
-        "group")
+        "variant_of", "group")
 
 
 def load_spec(path) -> Spec:
@@ -307,12 +316,24 @@ def load_spec(path) -> Spec:
     variants = data["variants"]
     if not isinstance(variants, list) or not variants:
         raise SpecError(file, "variants", f"must be a non-empty list of variants {list(VARIANTS)}, got {variants!r}")
-    for i, v in enumerate(variants):
+    labels = data.get("variant_of", {})
+    if not isinstance(labels, dict):
+        raise SpecError(file, "variant_of", f"must be a table label = variant, got {labels!r}")
+    for k, v in labels.items():
+        if not k.isidentifier() or k in VARIANTS:
+            raise SpecError(file, f"variant_of.{k}", "a label is an identifier that is not a registered variant")
         if v not in VARIANTS:
-            raise SpecError(file, f"variants[{i}]", f"must be one of {', '.join(VARIANTS)}, got {v!r}")
+            raise SpecError(file, f"variant_of.{k}", f"must be one of {', '.join(VARIANTS)}, got {v!r}")
+        if k not in variants:
+            raise SpecError(file, f"variant_of.{k}", f"labels no entry of variants {variants!r}")
+    for i, v in enumerate(variants):
+        if v not in VARIANTS and v not in labels:
+            raise SpecError(file, f"variants[{i}]", f"must be one of {', '.join(VARIANTS)} or a label of "
+                                                     f"[variant_of], got {v!r}")
     if len(set(variants)) != len(variants):
         raise SpecError(file, "variants", f"lists a variant twice: {variants!r}")
-    secs = _table(file, "variant_sections", data.get("variant_sections", {}), tuple(VARIANT_SECTION))
+    with_section = tuple(VARIANT_SECTION) + tuple(k for k, v in labels.items() if v in VARIANT_SECTION)
+    secs = _table(file, "variant_sections", data.get("variant_sections", {}), with_section)
     sections = {v: _scenario_path(file, f"variant_sections.{v}", p) for v, p in secs.items()}
     seed = data["seed"]
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
@@ -332,7 +353,7 @@ def load_spec(path) -> Spec:
     if dup:
         raise SpecError(file, "group", f"two groups are named {dup!r}; rule: group names are unique")
     spec = Spec(str(file), name, scenario, data["scenario"], tuple(variants), sections, seed, duration, conv, below,
-                gs)
+                gs, dict(labels))
     if spec.n_flights > MAX_FLIGHTS:
         raise SpecError(file, "group", f"the campaign has {spec.n_flights:,} flights; rule: at most {MAX_FLIGHTS:,}")
     return spec

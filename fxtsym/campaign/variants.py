@@ -72,12 +72,13 @@ def variant_toml(spec: Spec, variant: str) -> str:
     data = _data(spec.scenario)
     base_name = data.get("name", spec.scenario.stem)
     data["name"] = f"{spec.name}_{variant}"
-    data["controller"] = {"variant": variant}
+    real = spec.variant(variant)
+    data["controller"] = {"variant": real}
     if spec.duration is not None:
         data.setdefault("simulation", {})["duration"] = spec.duration
-    sec = VARIANT_SECTION.get(variant)
+    sec = VARIANT_SECTION.get(real)
     source = None
-    if sec is not None and sec not in data:
+    if sec is not None and (sec not in data or real != variant):
         src = spec.variant_sections.get(variant)
         if src is None:
             raise SpecError(spec.file, f"variant_sections.{variant}",
@@ -91,7 +92,7 @@ def variant_toml(spec: Spec, variant: str) -> str:
     order = ["name", "controller"] + [k for k in data if k not in ("name", "controller")]
     data = {k: data[k] for k in order}
     note = (f"Campaign {spec.name!r}: the scenario variant {variant!r} flies, made by fxtsym campaign from\n"
-            f"the base scenario {spec.scenario_label!r} ({base_name}) with [controller] variant = {variant!r}"
+            f"the base scenario {spec.scenario_label!r} ({base_name}) with [controller] variant = {real!r}"
             + (f"\nand [{sec}] from {source.name}" if source is not None else "")
             + (f", duration {spec.duration:g} s" if spec.duration is not None else "") + ".")
     text = dump_toml(data, note)
