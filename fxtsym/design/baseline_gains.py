@@ -33,8 +33,8 @@ Geometric as flown (Lee's law with the same bandwidths):
 
 * k_x/m = w_p^2, k_v/m = 2 zeta w_p (the position loop s^2 + 2 zeta w_p s + w_p^2);
 * k_R = J_xy w_a^2, k_Omega = 2 zeta_a J_xy w_a with J_xy = max(J_xx, J_yy) and zeta_a = :data:`ZETA_ATTITUDE`;
-* k_i/m = w_p^3 / INTEGRAL_SEPARATION^2 (third-order loop s^3 + k_v/m s^2 + k_x/m s + k_i/m, Hurwitz since
-  k_v k_x / m^2 = 2 zeta w_p^3 > k_i/m), integral_limit = a_xy/2;
+* k_i/m = w_p^3 / INTEGRAL_SEPARATION (the PID's integral zero k_i/k_x a fifth of w_p; the third-order loop
+  s^3 + k_v/m s^2 + k_x/m s + k_i/m is Hurwitz since k_v k_x / m^2 = 2 zeta w_p^3 > k_i/m), integral_limit = a_xy/2;
 * position_error_max = a_xy/(k_x/m) (where the P term alone reaches the horizontal acceleration limit);
 * reference_derivative_cutoff and desired_rates as the [25] scenario's (200 rad/s, "model").
 """
@@ -108,7 +108,7 @@ def geometric_gains(vehicle, bw) -> dict:
         "form": "flown", "k_x_per_mass": kx, "k_v_per_mass": 2 * ZETA * wp, "k_R": j_xy * wa * wa,
         "k_Omega": 2 * ZETA_ATTITUDE * j_xy * wa, "reference_derivative_cutoff": 200.0, "desired_rates": "model",
         "position_error_max": a_xy / kx, "max_tilt_deg": MAX_TILT_DEG, "thrust_headroom": THRUST_HEADROOM,
-        "k_i_per_mass": wp ** 3 / INTEGRAL_SEPARATION ** 2, "integral_limit": a_xy / 2,
+        "k_i_per_mass": wp ** 3 / INTEGRAL_SEPARATION, "integral_limit": a_xy / 2,
     }
 
 
