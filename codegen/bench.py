@@ -73,7 +73,9 @@ HOST_REFERENCE_REV = "c6e5ce684681"
 #: issue 9's embedded cost: the practical variant's step plus the mixer on the Cortex-M4F; the geometric
 #: baseline (same airframe) is measured beside it for comparison (variant, scenario file, has targets)
 VARIANT_TARGETS = {"m4f_instructions": 10000, "m4f_stack_bytes": 1024}
-VARIANTS = (("practical", "paper_vehicle_practical.toml", True), ("geometric", "paper_vehicle_geometric.toml", False))
+VARIANTS = (("practical", "paper_vehicle_practical.toml", True), ("geometric", "paper_vehicle_geometric.toml", False),
+            ("geometric_flown", "paper_vehicle_geometric_flown.toml", False),
+            ("cascaded", "paper_vehicle_cascaded.toml", False))
 
 #: C functions counted as transcendental calls (float names get an "f" suffix), and the CasADi
 #: helpers that wrap some of them

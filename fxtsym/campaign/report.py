@@ -550,9 +550,68 @@ def _tracking_answer(prep, rows):
     fin = {v: x for v, x in nominal.items() if math.isfinite(x) and x < prep.converged_below}
     if len(fin) > 1:
         best = min(fin, key=fin.get)
-        lines.append(f"* Started on the reference, RMS |e_p| after 3 s against the best ({best}): " + ", ".join(
-            f"{v} {x / fin[best]:.3g}x" for v, x in fin.items() if v != best) + ".")
+        lines.append(f"* Started on the reference, with the scenario's disturbances, RMS |e_p| after 3 s against the "
+                     f"best ({best}): " + ", ".join(f"{v} {x / fin[best]:.3g}x" for v, x in fin.items() if v != best)
+                     + ".")
+    quiet = {}
+    for v in prep.spec.variants:
+        q = [r for r in _only([r for r in _ok(rows) if r["variant"] == v], prep, {"disturbance_scale"})
+             if float(r["disturbance_scale"]) == 0.0 and r["converged"]]
+        e = _col(q, "ep_rms_after_3s")
+        if np.isfinite(e).any():
+            quiet[v] = float(np.median(e[np.isfinite(e)]))
+    if len(quiet) > 1:
+        best = min(quiet, key=quiet.get)
+        lines.append(f"* Started on the reference **without disturbances** (disturbance scale 0), RMS |e_p| after 3 s: "
+                     + ", ".join(f"{v} {x * 1e3:.3g} mm" for v, x in quiet.items()) + f"; against the best ({best}): "
+                     + ", ".join(f"{v} {x / quiet[best]:.3g}x" for v, x in quiet.items() if v != best) + ".")
+        if fin:
+            b1 = min(fin, key=fin.get)
+            if b1 != best:
+                lines.append(f"* So the ranking depends on the condition: {best} tracks best without disturbances, "
+                             f"{b1} with the scenario's; the per-group table below (\"Tracking error per group\") "
+                             f"gives every other condition.")
     return lines
+
+
+def _tracking_table(prep, rows):
+    """Median RMS |e_p| after 3 s of the converged flights, per group and grid value, variants side by side; the
+    lowest of each row in bold, and per group how many rows each variant has the lowest."""
+    out = []
+    variants = prep.spec.variants
+    for g in prep.spec.groups:
+        g_rows = [r for r in _ok(rows) if r["group"] == g.name]
+        if not g_rows:
+            continue
+        grid = [d for d in g.dims if d.kind == "grid" and d.name in DIMENSIONS]
+        keys = sorted({tuple(float(r[d.name]) for d in grid) for r in g_rows})
+        head = ", ".join(d.name for d in grid) if grid else "(random draws)"
+        out.append(f"\n**Group `{g.name}`** -- {head}: median RMS |e_p| after 3 s (mm) of the converged flights "
+                   f"(converged / flown)\n")
+        out.append(f"| {head} | " + " | ".join(variants) + " |")
+        out.append("|---|" + "---|" * len(variants))
+        wins = {v: 0 for v in variants}
+        for key in keys:
+            sel = [r for r in g_rows if tuple(float(r[d.name]) for d in grid) == key]
+            med, cells = {}, {}
+            for v in variants:
+                rv = [r for r in sel if r["variant"] == v]
+                e = _col([r for r in rv if r["converged"]], "ep_rms_after_3s")
+                e = e[np.isfinite(e)]
+                if e.size:
+                    med[v] = float(np.median(e))
+                cells[v] = (f"{med[v] * 1e3:.3g}" if v in med else "-") + \
+                    f" ({sum(bool(r['converged']) for r in rv)}/{len(rv)})"
+            if med:
+                b = min(med, key=med.get)
+                wins[b] += 1
+                cells[b] = f"**{cells[b]}**"
+            out.append(f"| {', '.join(_n(x) for x in key) if key else 'all'} | " + " | ".join(cells[v] for v in variants)
+                       + " |")
+        out.append("")
+        out.append("Lowest median in " + ", ".join(f"{v} {k} of {len(keys)}" for v, k in wins.items() if k)
+                   + " rows of this group.")
+    return out
 
 
 # ----------------------------------------------------------------------------- tables
@@ -661,7 +720,7 @@ def write_report(folder, prep, rows) -> dict:
     L += ["", "**Where does each variant stop converging?** (per sampled dimension; flights where only that "
               "dimension differs from the defaults, where there are)", ""]
     L += answers["limits"]
-    L += ["", "**How do the variants compare in tracking error under the paper's disturbances?**", ""]
+    L += ["", "**How do the variants compare in tracking error, with the paper's disturbances and without?**", ""]
     L += answers["tracking"]
     L += ["", "Bounds of `fxtsym verify` used here:", ""] + [f"* {x}" for x in vb["notes"]]
     for x in answers.get("notes", []):
@@ -694,6 +753,9 @@ def write_report(folder, prep, rows) -> dict:
         L += ["", f"![side by side]({figs['side']})", "",
               "Flown again for this figure (deterministic): " + "; ".join(f"#{s['index']}: {_label(s)}" for s in side)
               + "."]
+    L += ["", "## Tracking error per group", "", "Every variant on every group (a row: the flights that share the "
+          "group's grid values); a variant that tracks best in one row may not in another.", ""]
+    L += _tracking_table(prep, rows)
     L += ["", "## Tracking error", ""]
     if figs["tracking"]:
         L.append(f"![tracking]({figs['tracking']})")
