@@ -138,14 +138,15 @@ I_FACTOR_RATE = math.radians(400.0)
 TINY = 1e-12
 
 
-def layout(rotors: bool = True) -> dict:
-    """The vector layout (the rotor fields of :mod:`fxtsym.quadrotor.controller` are always there:
-    the variant needs ``[vehicle.rotors]``)."""
+def layout(rotors: bool | int = True) -> dict:
+    """The vector layout with the rotor fields of :mod:`fxtsym.quadrotor.controller` (True: four rotors, or their
+    number; always there: the variant needs ``[vehicle.rotors]``)."""
     if not rotors:
         raise ValueError("the cascaded controller needs [vehicle.rotors]: its thrust limits come from the rotors")
     out = {k: list(v) for k, v in LAYOUT.items()}
-    out["params"] += list(_qc.ROTOR_PARAMS)
-    out["rotor_command"] = list(_qc.ROTOR_COMMAND)
+    full = _qc.layout("paper", rotors)
+    out["params"] += full["params"][len(_qc.LAYOUT["params"]):]
+    out["rotor_command"] = full["rotor_command"]
     return out
 
 
@@ -154,7 +155,8 @@ def variant_of(scenario) -> str:
 
 
 def layout_for(scenario) -> dict:
-    return layout(getattr(getattr(scenario, "vehicle", None), "rotors", None) is not None)
+    r = getattr(getattr(scenario, "vehicle", None), "rotors", None)
+    return layout(False if r is None else len(r.spin))
 
 
 def _clamp(v, name):

@@ -78,7 +78,7 @@ from ..quadrotor.desired import desired_attitude
 from ..quadrotor.rules import P as _P, Rule as _Rule
 
 __all__ = ["VARIANT", "LAYOUT", "ENVELOPE", "UNITS", "PARAM_RULES", "layout", "layout_for", "variant_of", "build_step",
-           "build_reset", "build_mix", "default_params", "params_vector"]
+           "build_reset", "build_mix", "build_mix_direct", "default_params", "params_vector"]
 
 VARIANT = "geometric"
 
@@ -157,9 +157,10 @@ FORCE_MIN = 1e-6
 E3 = ca.DM([0, 0, 1])
 
 
-def layout(rotors: bool = False, flown: bool = False) -> dict:
-    """The vector layout, with the rotor fields of :mod:`fxtsym.quadrotor.controller` when ``rotors`` and the
-    fields of the form as flown (:data:`FLOWN_PARAMS`, the integral in the state, ``demand``) when ``flown``."""
+def layout(rotors: bool | int = False, flown: bool = False) -> dict:
+    """The vector layout, with the rotor fields of :mod:`fxtsym.quadrotor.controller` when ``rotors`` (True: four
+    rotors, or their number) and the fields of the form as flown (:data:`FLOWN_PARAMS`, the integral in the
+    state, ``demand``) when ``flown``."""
     if flown and not rotors:
         raise ValueError("[geometric] form = 'flown' needs [vehicle.rotors]: its thrust limits come from the rotors")
     out = {k: list(v) for k, v in LAYOUT.items()}
@@ -168,8 +169,9 @@ def layout(rotors: bool = False, flown: bool = False) -> dict:
         out["state"].insert(len(out["state"]) - 1, ("pos_int", 3))
         out["command"].insert(2, ("demand", 4))
     if rotors:
-        out["params"] += list(_qc.ROTOR_PARAMS)
-        out["rotor_command"] = list(_qc.ROTOR_COMMAND)
+        full = _qc.layout("paper", rotors)
+        out["params"] += full["params"][len(_qc.LAYOUT["params"]):]
+        out["rotor_command"] = full["rotor_command"]
     return out
 
 
@@ -183,7 +185,8 @@ def _is_flown(scenario) -> bool:
 
 
 def layout_for(scenario) -> dict:
-    return layout(getattr(getattr(scenario, "vehicle", None), "rotors", None) is not None, _is_flown(scenario))
+    r = getattr(getattr(scenario, "vehicle", None), "rotors", None)
+    return layout(False if r is None else len(r.spin), _is_flown(scenario))
 
 
 def _clamp(v, name):
@@ -291,9 +294,8 @@ def _flown_position(P, X, e_p, e_v, a_d, jerk, snap, b3, b3_dot, dt):
     the nominal model), the thrust (A . b3 in the collective range), the thrust before that clamp, and the
     next integral (conditional integration: frozen while a limit is active, then clamped)."""
     m, g = P["mass"], P["gravity"]
-    names = [k for k, _ in FLOWN_PARAMS] + ["mass", "gravity", "k_x_per_mass", "k_v_per_mass", "rotor_thrust_min",
-                                            "rotor_thrust_max"]
-    psym = {k: ca.SX.sym(k) for k in names}
+    names = sorted(P)
+    psym = {k: ca.SX.sym(k, P[k].shape[0]) for k in names}
     x = ca.SX.sym("x", 12)                  # e_p, e_v, z, a_d
     xd = ca.SX.sym("xd", 12)
     xdd = ca.SX.sym("xdd", 12)
@@ -360,6 +362,11 @@ def build_reset(scenario=None, precision: str = "double") -> ca.Function:
 def build_mix(scenario, precision: str = "double") -> ca.Function | None:
     """The shared mixer (:func:`fxtsym.quadrotor.controller.build_mix`) on this layout (None without rotors)."""
     return _qc.build_mix(scenario, precision, lay=layout_for(scenario))
+
+
+def build_mix_direct(scenario, precision: str = "double") -> ca.Function | None:
+    """The shared mixer's feasible case (:func:`fxtsym.quadrotor.controller.build_mix_direct`) on this layout."""
+    return _qc.build_mix_direct(scenario, precision, lay=layout_for(scenario))
 
 
 def default_params(scenario) -> dict:

@@ -7,10 +7,10 @@ w_p, attitude w_a, rate w_r, rad/s: from the thrust margin, the torque authority
 control rate) and of the vehicle (mass, inertia, the rotors' hover authority
 :func:`fxtsym.design.bandwidth.hover_authority`).  The rules:
 
-Shared limits (the flight-ready variant's shipped values, ``paper_vehicle_practical.toml``'s ``[practical]``):
-``max_tilt_deg`` = :data:`MAX_TILT_DEG`, ``thrust_headroom`` = :data:`THRUST_HEADROOM`.  With them
-a_xy = g tan(max_tilt) is the largest horizontal acceleration and a_z the smaller vertical margin of the
-collective range with headroom, (T_hi - m g)/m and (m g - T_lo)/m.
+Shared limits, by the flight-ready variant's own rules (:func:`fxtsym.design.bandwidth.thrust_headroom` and
+:func:`fxtsym.design.rules.max_tilt`: P4's headroom and tilt limit).  With them a_xy = g tan(max_tilt) is
+the largest horizontal acceleration and a_z the smaller vertical margin of the collective range with
+headroom, (T_hi - m g)/m and (m g - T_lo)/m.
 
 Cascaded (PX4's loops; damping :data:`ZETA`):
 
@@ -24,7 +24,8 @@ Cascaded (PX4's loops; damping :data:`ZETA`):
 * attitude P: att_p = (w_a, w_a, w_a / SEPARATION) with yaw_weight = :data:`YAW_WEIGHT` (PX4's
   MC_YAW_WEIGHT default): yaw, the mixer's lowest priority, one cascade step slower;
   rate_max = sqrt(2) att_p (the rate the P loop asks for at a 90 degree error);
-* rate P: rate_p = w_r on every axis (the loop alpha = rate_p e_w, an integrator with crossover w_r);
+* rate P: rate_p = k_r, the design's ``rate_pole`` (the loop alpha = rate_p e_w is k_r/s, through the motor
+  lag and the sampling delay: the gain whose crossover is the rate bandwidth w_r);
   rate I: rate_i = rate_p w_a / INTEGRAL_SEPARATION; D: rate_d = 0; rate_int_limit =
   :data:`RATE_INTEGRAL_SHARE` of the hover authority alpha_x, alpha_y, alpha_z (PX4's MC_RR_INT_LIM);
   derivative_cutoff = w_r (used only by a nonzero D).
@@ -42,13 +43,9 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["cascaded_gains", "geometric_gains", "design_gains", "MAX_TILT_DEG", "THRUST_HEADROOM", "ZETA",
+__all__ = ["cascaded_gains", "geometric_gains", "design_gains", "limits", "ZETA",
            "ZETA_ATTITUDE", "INTEGRAL_SEPARATION", "SEPARATION", "YAW_WEIGHT", "RATE_INTEGRAL_SHARE"]
 
-#: degrees, the tilt limit of every variant (the flight-ready variant's shipped [practical] max_tilt_deg)
-MAX_TILT_DEG = 35.0
-#: the collective-thrust headroom of every variant (the flight-ready variant's shipped thrust_headroom)
-THRUST_HEADROOM = 0.2
 #: damping of the position loops
 ZETA = 0.7
 #: damping of the geometric attitude loop
@@ -63,35 +60,43 @@ YAW_WEIGHT = 0.4
 RATE_INTEGRAL_SHARE = 0.3
 
 
+def limits(vehicle) -> tuple[float, float]:
+    """(max_tilt_deg, thrust_headroom) by the flight-ready variant's rules (P4)."""
+    from .bandwidth import thrust_headroom
+    from .rules import max_tilt
+    if vehicle.rotors is None:
+        raise ValueError("the baselines' gains need [vehicle.rotors] (the thrust margin)")
+    h, _ = thrust_headroom(vehicle)
+    return max_tilt(vehicle, h)[0], h
+
+
 def _accelerations(vehicle):
     """(a_xy, a_z): the largest horizontal acceleration under the tilt limit and the smaller vertical margin of
     the collective range with headroom (m/s^2)."""
-    ro = vehicle.rotors
-    if ro is None:
-        raise ValueError("the baselines' gains need [vehicle.rotors] (the thrust margin)")
-    n = 4
-    room = ro.thrust_max - ro.thrust_min
-    t_lo = n * (ro.thrust_min + THRUST_HEADROOM * room)
-    t_hi = n * (ro.thrust_max - THRUST_HEADROOM * room)
+    from .bandwidth import collective
+    tilt, h = limits(vehicle)
+    t_lo, t_hi = collective(vehicle, h)
     w = vehicle.mass * vehicle.gravity
     a_z = min(t_hi - w, w - t_lo) / vehicle.mass
-    return vehicle.gravity * math.tan(math.radians(MAX_TILT_DEG)), a_z
+    return vehicle.gravity * math.tan(math.radians(tilt)), a_z
 
 
 def cascaded_gains(vehicle, bw, authority) -> dict:
     """The ``[cascaded]`` section (keys as the scenario's) for a vehicle, its bandwidths ``bw`` (``position``,
     ``attitude``, ``rate`` in rad/s) and its hover authority (``alpha_x``, ``alpha_y``, ``alpha_z`` in rad/s^2)."""
     wp, wa, wr = float(bw.position), float(bw.attitude), float(bw.rate)
+    kr = float(getattr(bw, "rate_pole", wr))
     a_xy, a_z = _accelerations(vehicle)
+    tilt, h = limits(vehicle)
     vel_p = 2 * ZETA * wp
     att_p = [wa, wa, wa / SEPARATION]
     return {
         "pos_p": [wp / (2 * ZETA)] * 3, "vel_p": [vel_p] * 3, "vel_i": [vel_p * wp / INTEGRAL_SEPARATION] * 3,
         "vel_d": [0.0] * 3, "vel_int_limit": [a_xy / 2, a_xy / 2, a_z / 2],
         "vel_max_xy": 2 * a_xy / wp, "vel_max_z": 2 * a_z / wp,
-        "max_tilt_deg": MAX_TILT_DEG, "thrust_headroom": THRUST_HEADROOM,
+        "max_tilt_deg": tilt, "thrust_headroom": h,
         "att_p": att_p, "yaw_weight": YAW_WEIGHT, "rate_max": [math.sqrt(2) * g for g in att_p],
-        "rate_p": [wr] * 3, "rate_i": [wr * wa / INTEGRAL_SEPARATION] * 3, "rate_d": [0.0] * 3,
+        "rate_p": [kr] * 3, "rate_i": [kr * wa / INTEGRAL_SEPARATION] * 3, "rate_d": [0.0] * 3,
         "rate_int_limit": [RATE_INTEGRAL_SHARE * float(authority[f"alpha_{a}"]) for a in "xyz"],
         "derivative_cutoff": wr,
     }
@@ -101,13 +106,14 @@ def geometric_gains(vehicle, bw) -> dict:
     """The ``[geometric]`` section of the form as flown (keys as the scenario's) for a vehicle and its bandwidths."""
     wp, wa = float(bw.position), float(bw.attitude)
     a_xy, _ = _accelerations(vehicle)
+    tilt, h = limits(vehicle)
     J = vehicle.inertia
     j_xy = max(J[0][0], J[1][1])
     kx = wp * wp
     return {
         "form": "flown", "k_x_per_mass": kx, "k_v_per_mass": 2 * ZETA * wp, "k_R": j_xy * wa * wa,
         "k_Omega": 2 * ZETA_ATTITUDE * j_xy * wa, "reference_derivative_cutoff": 200.0, "desired_rates": "model",
-        "position_error_max": a_xy / kx, "max_tilt_deg": MAX_TILT_DEG, "thrust_headroom": THRUST_HEADROOM,
+        "position_error_max": a_xy / kx, "max_tilt_deg": tilt, "thrust_headroom": h,
         "k_i_per_mass": wp ** 3 / INTEGRAL_SEPARATION, "integral_limit": a_xy / 2,
     }
 

@@ -56,13 +56,15 @@ def random_case(rng, scale=1.0, first=False):
     rot = Rotation.from_euler("z", yaw0) * rot
     q = rot.as_quat()
     q = np.r_[q[3], q[0:3]] * rng.uniform(0.5, 2.0)            # not normalised: the step normalises
-    x = {"vel_int": 0.5 * rng.standard_normal(3), "rate_int": 0.5 * min(1.0, scale) * rng.standard_normal(3),
-         "v_prev": rng.standard_normal(3), "v_dot": rng.standard_normal(3), "omega_prev": rng.standard_normal(3),
-         "omega_dot": rng.standard_normal(3), "initialized": 0.0 if first else 1.0}
     sp = {"p_d": rng.standard_normal(3), "v_d": rng.standard_normal(3), "a_d": min(1.0, scale) * rng.standard_normal(3),
           "psi_d": yaw0 + min(scale, 3.0) * rng.standard_normal(), "psi_d_dot": min(1.0, scale) * rng.standard_normal()}
     y = {"p": sp["p_d"] + scale * 0.3 * rng.standard_normal(3), "v": sp["v_d"] + scale * 0.3 * rng.standard_normal(3),
          "q": q, "omega": scale * 0.5 * rng.standard_normal(3)}
+    k = min(1.0, scale)
+    x = {"vel_int": 0.5 * k * rng.standard_normal(3), "rate_int": 0.5 * k * rng.standard_normal(3),
+         "v_prev": y["v"] + 0.01 * k * rng.standard_normal(3), "v_dot": k * rng.standard_normal(3),
+         "omega_prev": y["omega"] + 0.01 * k * rng.standard_normal(3), "omega_dot": k * rng.standard_normal(3),
+         "initialized": 0.0 if first else 1.0}
     dt = 10 ** rng.uniform(-3.3, -2)
     return p, x, sp, y, dt
 

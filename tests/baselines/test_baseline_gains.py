@@ -30,9 +30,12 @@ def test_shipped_gains_are_the_design_steps(name, variant, section):
             np.testing.assert_allclose(np.atleast_1d(g), np.atleast_1d(v), rtol=1e-15, err_msg=k)
 
 
-def test_shared_limits_are_the_flight_ready_variants():
-    pr = S.load(S.shipped("paper_vehicle_practical")).practical
-    assert (BG.MAX_TILT_DEG, BG.THRUST_HEADROOM) == (pr.max_tilt_deg, pr.thrust_headroom)
+def test_shared_limits_are_the_flight_ready_variants_rules():
+    """The tilt limit and the headroom of the baselines are those the design step gives the flight-ready variant."""
+    from fxtsym.design import design
+    v = S.load(S.shipped("paper_vehicle_practical")).vehicle
+    pr = design(v).scenario.practical
+    assert BG.limits(v) == pytest.approx((pr.max_tilt_deg, pr.thrust_headroom), rel=1e-3)
 
 
 def test_the_rules_give_the_stated_loops():
@@ -51,5 +54,5 @@ def test_the_rules_give_the_stated_loops():
     assert np.all(np.roots([1, g["k_v_per_mass"], g["k_x_per_mass"], g["k_i_per_mass"]]).real < 0)
     j = max(v.inertia[0][0], v.inertia[1][1])
     assert math.sqrt(g["k_R"] / j) == pytest.approx(bw.attitude, rel=1e-12)
-    assert c["rate_p"] == [bw.rate] * 3 and c["att_p"][:2] == [bw.attitude] * 2
+    assert c["rate_p"] == [bw.rate_pole] * 3 and c["att_p"][:2] == [bw.attitude] * 2
     print(f"bandwidths: {bw.explain('position')}; {bw.explain('attitude')}; {bw.explain('rate')}")

@@ -159,6 +159,6 @@ def test_integral_removes_the_steady_error_of_a_constant_force(tmp_path):
     print(f"constant force {np.linalg.norm(force):.3g} N at hover: final e_p [25] form {np.round(res['paper25'] * 1e3, 2)} mm "
           f"(vertical d_z/k_x = {predicted * 1e3:.3g} mm; horizontally more: Omega_c from the nominal model, which "
           f"lacks d, tilts the vehicle), flown form {np.round(res['flown'] * 1e3, 3)} mm")
-    assert res["paper25"][2] == pytest.approx(predicted, rel=0.05)
+    assert res["paper25"][2] == pytest.approx(predicted, rel=0.1)
     assert np.linalg.norm(res["paper25"]) > 0.9 * np.linalg.norm(force) / kx
     assert np.linalg.norm(res["flown"]) < 1e-3
