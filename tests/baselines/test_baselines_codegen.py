@@ -28,6 +28,8 @@ from fxtsym.sim.artifacts import load_artifacts  # noqa: E402
 from fxtsym.sim.engine import simulate  # noqa: E402
 
 NAMES = ("paper_vehicle_cascaded", "paper_vehicle_geometric_flown")
+#: slow: two generations, host builds in double and float, 2400 fuzzed steps and two 3 s flights
+pytestmark = pytest.mark.slow
 
 
 class Case:
@@ -171,6 +173,7 @@ def test_c_loop_with_mixer_flies_like_the_casadi_functions(case):
     assert dx < 1e-9
 
 
+@pytest.mark.qemu
 def test_float_library_with_mixer_builds_for_m4f_in_single_precision(case, tmp_path):
     require_m4f(need_qemu=False)
     objs = B.compile_m4f_objects(case.gen, tmp_path)

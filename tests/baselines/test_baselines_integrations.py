@@ -54,8 +54,10 @@ def test_binding_step_equals_the_casadi_function(gen):
         assert np.all(np.asarray(rc.rotor_thrust) >= 0) and np.all(np.asarray(rc.rotor_thrust) <= 26.6 + 1e-12)
 
 
+@pytest.mark.slow
+@pytest.mark.rotorpy
 def test_rotorpy_flies_the_baseline_with_rotor_dynamics(gen):
-    """RotorPy's rotor model (speed lag, limits), the paper's trajectory and disturbances, 5 s: no divergence, no
+    """Slow: a 5 s RotorPy flight per baseline.  RotorPy's rotor model (speed lag, limits), the paper's trajectory and disturbances, 5 s: no divergence, no
     controller error, |e_p| < 15 cm after 3 s (the baselines track the paper's disturbances to 5-10 cm)."""
     require_module("rotorpy", "pip install 'fxtsym[rotorpy]' (rotorpy==3.0.0)")
     os.environ.setdefault("MPLBACKEND", "Agg")
