@@ -127,3 +127,39 @@ def design_gains(vehicle, control_rate_hz: float, variant: str) -> dict:
     if variant == "geometric":
         return geometric_gains(vehicle, bw)
     raise ValueError(f"variant={variant!r}: the baselines' gains are for 'cascaded' or 'geometric'")
+
+
+#: the rule of each key, for the designed scenario's comments
+RULES = {
+    "pos_p": "w_p/(2 zeta)", "vel_p": "2 zeta w_p", "vel_i": "vel_p w_p/5 (integral zero at w_p/5)",
+    "vel_d": "0 (motor lag, noise)", "vel_int_limit": "(a_xy, a_xy, a_z)/2", "vel_max_xy": "2 a_xy/w_p",
+    "vel_max_z": "2 a_z/w_p", "max_tilt_deg": "P4's tilt rule (flight-ready variant)",
+    "thrust_headroom": "P4's headroom rule (flight-ready variant)", "att_p": "(w_a, w_a, w_a/3)",
+    "yaw_weight": "PX4's MC_YAW_WEIGHT default", "rate_max": "sqrt(2) att_p", "rate_p": "the design's rate pole",
+    "rate_i": "rate_p w_a/5", "rate_d": "0 (motor lag, noise)", "rate_int_limit": "0.3 x the hover authority",
+    "derivative_cutoff": "w_r", "form": "as flown", "k_x_per_mass": "w_p^2", "k_v_per_mass": "2 zeta w_p",
+    "k_R": "J_xy w_a^2", "k_Omega": "2 J_xy w_a", "reference_derivative_cutoff": "as [25]'s scenario",
+    "desired_rates": "as [25]'s scenario", "position_error_max": "a_xy/(k_x/m)", "k_i_per_mass": "w_p^3/5",
+    "integral_limit": "a_xy/2",
+}
+
+
+def with_baseline(base, variant: str):
+    """The design ``base`` (a :class:`fxtsym.design.Design` of the flight-ready variant, for the same vehicle and
+    requirements) with its controller replaced by the baseline ``variant`` ("cascaded", or "geometric" as
+    flown), whose section comes from :func:`design_gains`; the rule of each new value in ``rules``."""
+    import dataclasses
+    import tomllib
+
+    from ..scenarios.loader import from_dict
+    scn = base.scenario
+    sec = "cascaded" if variant == "cascaded" else "geometric"
+    gains = design_gains(scn.vehicle, scn.simulation.control_rate, variant)
+    data = tomllib.loads(scn.to_toml())
+    data["controller"] = {"variant": variant}
+    data[sec] = gains
+    out = from_dict(data, f"<design of {scn.name}, variant {variant}>")
+    rules = dict(base.rules)
+    rules[("controller", "variant")] = f"the baseline {variant!r} (fxtsym.design.baseline_gains)"
+    rules.update({(sec, k): f"baseline: {RULES[k]}" for k in gains})
+    return dataclasses.replace(base, scenario=out, rules=rules)

@@ -35,6 +35,8 @@ from .requirements import COM_OFFSET_FRACTION, FORCE_FRACTION, DesignError, Requ
 __all__ = ["Design", "design", "VARIANTS", "CIRCLE_RADIUS", "CIRCLE_HZ", "CIRCLE_HEIGHT"]
 
 VARIANTS = ("practical",)
+#: the baselines designed from the same bandwidths (:mod:`.baseline_gains`; "geometric" is its form as flown)
+BASELINE_VARIANTS = ("cascaded", "geometric")
 #: the designed scenario's trajectory: the target flight of bench/bench_design.py
 CIRCLE_RADIUS, CIRCLE_HZ, CIRCLE_HEIGHT = 1.0, 0.2, 1.0
 
@@ -123,6 +125,9 @@ def design(vehicle, requirements: Requirements | None = None, variant: str = "pr
         A requirement no gains meet: which, and by how much.
     """
     req = requirements or Requirements()
+    if variant in BASELINE_VARIANTS:               # the baselines: the same design, their gains by their rules
+        from .baseline_gains import with_baseline
+        return with_baseline(design(vehicle, req, "practical", name=name, strict=strict), variant)
     if variant not in VARIANTS:
         raise DesignError(f"variant {variant!r}; rule: one of {', '.join(VARIANTS)}")
     bw = bandwidths(vehicle, req.control_rate)

@@ -98,7 +98,10 @@ def scenario_table(scn) -> dict:
     if scn.practical is not None:
         data["practical"] = _section(scn.practical)
     if scn.geometric is not None:
-        data["geometric"] = _section(scn.geometric)
+        flown = ("position_error_max", "max_tilt_deg", "thrust_headroom", "k_i_per_mass", "integral_limit")
+        data["geometric"] = _section(scn.geometric, skip=() if scn.geometric.form == "flown" else flown + ("form",))
+    if getattr(scn, "cascaded", None) is not None:
+        data["cascaded"] = _section(scn.cascaded)
     data["vehicle"] = vehicle
     for name in ("position", "attitude", "differentiator", "trajectory", "disturbances", "initial", "simulation"):
         data[name] = _section(getattr(scn, name))

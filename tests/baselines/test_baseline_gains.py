@@ -56,3 +56,21 @@ def test_the_rules_give_the_stated_loops():
     assert math.sqrt(g["k_R"] / j) == pytest.approx(bw.attitude, rel=1e-12)
     assert c["rate_p"] == [bw.rate_pole] * 3 and c["att_p"][:2] == [bw.attitude] * 2
     print(f"bandwidths: {bw.explain('position')}; {bw.explain('attitude')}; {bw.explain('rate')}")
+
+
+@pytest.mark.parametrize("variant,section,name", [("cascaded", "cascaded", "paper_vehicle_cascaded"),
+                                                  ("geometric", "geometric", "paper_vehicle_geometric_flown")])
+def test_design_step_designs_the_baselines(variant, section, name):
+    """fxtsym.design.design(vehicle, variant=...) gives the baseline's section by the same rules (the shipped
+    scenario's, on the paper vehicle at 500 Hz), a rule beside each value, and a file that reads back."""
+    import tomllib
+
+    from fxtsym.design import design
+    from fxtsym.scenarios.loader import from_dict
+    v = S.load(S.shipped("paper_vehicle_practical")).vehicle
+    d = design(v, variant=variant)
+    assert d.scenario.controller.variant == variant
+    assert getattr(d.scenario, section) == getattr(S.load(S.shipped(name)), section)
+    assert all((section, k) in d.rules for k in BG.design_gains(v, RATE, variant))
+    back = from_dict(tomllib.loads(d.to_toml()))
+    assert getattr(back, section) == getattr(d.scenario, section)
