@@ -48,17 +48,26 @@ def _codegen_bench():
     return mod
 
 
-def rms_pair(name: str, work: Path) -> tuple[float, float, Path]:
-    """(RMS |e_p| after 3 s with the scenario's disturbances, without), and the generated folder."""
+def on_reference(scn):
+    """The scenario started on the reference (p = p_d(0), v = v_d(0), level, at rest), as the campaign's rows."""
+    import sympy as sp
+    p0 = tuple(float(e.subs(S.T, 0)) for e in scn.trajectory.p_d)
+    v0 = tuple(float(sp.diff(e, S.T).subs(S.T, 0)) for e in scn.trajectory.p_d)
+    return S.replace(scn, initial={"p": p0, "v": v0, "q": (1.0, 0.0, 0.0, 0.0), "omega": (0.0, 0.0, 0.0)})
+
+
+def rms(name: str, work: Path) -> tuple[list, Path]:
+    """RMS |e_p| after 3 s: [on the reference with the scenario's disturbances, without, from the scenario's own
+    initial state (0.68 m off) without], and the generated folder."""
     path = S.shipped(name)
     gen = work / name
     generate(gen, path)
     scn, art = S.load(path), load_artifacts(gen)
     out = []
-    for scale in (1.0, 0.0):
-        m = metrics(simulate(scn, art, backend="c", disturbance_scale=scale))
+    for s, scale in ((on_reference(scn), 1.0), (on_reference(scn), 0.0), (scn, 0.0)):
+        m = metrics(simulate(s, art, backend="c", disturbance_scale=scale))
         out.append(math.inf if m["diverged"] else m["ep_rms_after_3s"])
-    return out[0], out[1], gen
+    return out, gen
 
 
 def success(campaign: Path) -> dict:
@@ -90,21 +99,23 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="fxtsym-bench-baselines-") as tmp:
         work = Path(tmp)
         for label, name in ROWS.items():
-            dist, quiet, gen = rms_pair(name, work)
+            (dist, quiet, start), gen = rms(name, work)
             ins = cb.measure_m4f(gen, work / f"m4f_{label}", args.steps, mix=True)["m4f_instructions"] if m4f else None
             k, n = rates.get(label, (None, None))
-            rows.append((label, dist, quiet, k, n, ins))
+            rows.append((label, dist, quiet, start, k, n, ins))
             t = SUCCESS_TARGET.get(label)
             if t is not None and n and k / n < t:
                 missed.append(f"{label}: success {k}/{n} = {100 * k / n:.1f} % < {100 * t:.0f} %")
     print(f"Baselines on the paper's vehicle with rotors (500 Hz, 20 ms motor lag, the mixer); success rates from "
           f"{args.campaign / 'flights.parquet'}" + ("" if rates else " (missing: not shown)"))
-    print(f"  {'variant':<16}{'RMS, disturbances':>19}{'RMS, none':>12}{'success':>18}{'M4F instr/step':>16}")
-    for label, dist, quiet, k, n, ins in rows:
+    print(f"  {'variant':<16}{'RMS, disturbances':>19}{'RMS, none':>12}{'none, 0.68 m off':>18}{'success':>18}"
+          f"{'M4F instr/step':>16}")
+    for label, dist, quiet, start, k, n, ins in rows:
         s = f"{k}/{n} ({100 * k / n:.1f}%)" if n else "-"
-        print(f"  {label:<16}{dist * 1e3:>16.3g} mm{quiet * 1e3:>9.3g} mm{s:>18}"
+        print(f"  {label:<16}{dist * 1e3:>16.3g} mm{quiet * 1e3:>9.3g} mm{start * 1e3:>15.3g} mm{s:>18}"
               f"{(f'{ins:.0f}' if ins is not None else '-'):>16}")
-    print("  (RMS |e_p| after 3 s, started on the reference; M4F: fxt_quav_step + fxt_quav_mix, float, QEMU)")
+    print("  (RMS |e_p| after 3 s: started on the reference with the paper's disturbances and without, and without "
+          "from the paper's initial state p(0) = (0.4, 0.55, 0) m; M4F: fxt_quav_step + fxt_quav_mix, float, QEMU)")
     if not m4f:
         print("  M4F column skipped: " + ("--no-m4f" if args.no_m4f else f"missing {B.missing_m4f_tools(True)}"))
     for t in SUCCESS_TARGET:
