@@ -1,4 +1,4 @@
-"""The baselines' targets (issue 20), measured: one table of every variant on the paper's vehicle with rotors.
+"""The baselines' targets, measured: one table of every variant on the paper's vehicle with rotors.
 
     .venv/bin/python bench/bench_baselines.py [--campaign DIR] [--steps N] [--no-m4f]
 
@@ -10,7 +10,7 @@ with 20 ms lag, the mixer):
 * RMS |e_p| after 3 s started on the reference, with the paper's disturbances and without (scale 0);
 * the success rate (converged: |e_p| < 25 cm from t = 8 s on) over the flights of the shipped campaign
   ``campaigns/fixed_time`` (``--campaign`` for another folder holding a ``flights.parquet``), when it flew
-  the variant; target (issue 20) for ``cascaded`` and ``geometric_flown``: >= 95 %;
+  the variant; target for ``cascaded`` and ``geometric_flown``: >= 95 %;
 * M4F instructions per step of fxt_quav_step + fxt_quav_mix (QEMU, the same measurement as
   ``codegen/bench.py``; ``--no-m4f`` skips it, and it is skipped when the toolchain is missing).
 """
@@ -37,7 +37,7 @@ ROWS = {"practical": "paper_vehicle_practical", "geometric": "paper_vehicle_geom
         "geometric_flown": "paper_vehicle_geometric_flown", "cascaded": "paper_vehicle_cascaded"}
 if "fixed_time" in VARIANTS and S.shipped("paper_vehicle_fixed_time").is_file():
     ROWS["fixed_time"] = "paper_vehicle_fixed_time"
-#: issue 20's success-rate target, for these rows
+#: the success-rate target of these rows
 SUCCESS_TARGET = {"cascaded": 0.95, "geometric_flown": 0.95}
 
 
