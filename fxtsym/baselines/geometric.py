@@ -290,9 +290,11 @@ def _flown_force(P, e_p, e_v, z, a_d):
 
 
 def _flown_position(P, X, e_p, e_v, a_d, jerk, snap, b3, b3_dot, dt):
-    """The flown form's position loop (module docstring): A, A', A'' (forward-mode AD through the limits, along
-    the nominal model), the thrust (A . b3 in the collective range), the thrust before that clamp, and the
-    next integral (conditional integration: frozen while a limit is active, then clamped)."""
+    """The flown form's position loop (module docstring): A, A', A'' (forward-mode AD along the nominal model
+    where no limit acts; 0 while one acts: the limited force's direction is not differentiable at the limits'
+    corners, and the feed-forward of a saturated command is not wanted), the thrust (A . b3 in [0, T_hi]: not
+    raised to T_lo, which would push an inverted vehicle down), the thrust before that clamp, and the next
+    integral (conditional integration: frozen while a limit is active, then clamped)."""
     m, g = P["mass"], P["gravity"]
     names = sorted(P)
     psym = {k: ca.SX.sym(k, P[k].shape[0]) for k in names}
@@ -308,9 +310,9 @@ def _flown_position(P, X, e_p, e_v, a_d, jerk, snap, b3, b3_dot, dt):
 
     z = X["pos_int"]
     A, A_raw, e_sat = _flown_force(P, e_p, e_v, z, a_d)
-    lo, hi = _pr.collective_range(P)
+    _, hi = _pr.collective_range(P)
     f_raw = ca.dot(A, b3)
-    f = ca.fmin(ca.fmax(f_raw, lo), hi)
+    f = ca.fmin(ca.fmax(f_raw, 0.0), hi)
     limited = ca.sumsqr(A - A_raw) > 1e-18 * (1.0 + ca.sumsqr(A_raw))
     z_rate = ca.if_else(limited, ca.DM.zeros(3), P["k_i_per_mass"] * e_sat)
     lim = P["integral_limit"]
@@ -323,6 +325,8 @@ def _flown_position(P, X, e_p, e_v, a_d, jerk, snap, b3, b3_dot, dt):
     ev_ddot = (f_dot / m) * b3 + (f / m) * b3_dot - jerk
     x2 = ca.vertcat(ev_dot, ev_ddot, ca.if_else(limited, ca.DM.zeros(3), P["k_i_per_mass"] * e_v), snap)
     _, _, A_ddot = F(x0, x1, x2, pval)
+    A_dot = ca.if_else(limited, ca.DM.zeros(3), A_dot)
+    A_ddot = ca.if_else(limited, ca.DM.zeros(3), A_ddot)
     return A, A_dot, A_ddot, f, f_raw, z_next
 
 

@@ -89,7 +89,7 @@ def test_equals_the_printed_law_where_no_limit_is_active():
 def test_large_errors_are_saturated_and_the_force_stays_inside_the_limits():
     """Position errors of 1-100 m and velocity errors of 0-20 m/s: the commanded force's tilt is at most
     max_tilt and the thrust inside the collective range with headroom; the position term is that of an error
-    of length position_error_max."""
+    of length position_error_max; the thrust in [0, T_hi]."""
     P = np.array(G.params_vector(FLOWN))
     step = G.build_step(FLOWN)
     x0 = np.array(G.build_reset(FLOWN)(P))
@@ -107,7 +107,8 @@ def test_large_errors_are_saturated_and_the_force_stays_inside_the_limits():
         R_c = Rotation.from_quat(np.r_[u["q_e"][1:], u["q_e"][0]]).as_matrix().T   # R_c = R R_e' with R = I
         tilt = math.degrees(math.acos(np.clip(R_c[2, 2], -1, 1)))
         assert tilt <= g.max_tilt_deg + 1e-6
-        assert lo - 1e-9 <= u["thrust"][0] <= hi + 1e-9
+        assert 0.0 <= u["thrust"][0] <= hi + 1e-9
+        assert np.all(np.abs(u["omega_d"]) < 1e3)        # no runaway feed-forward at the limits' corners
 
 
 def test_integral_is_frozen_while_a_limit_is_active():
