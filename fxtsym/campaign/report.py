@@ -451,6 +451,9 @@ def _settling_answer(prep, rows, vb):
                            + (f"; not every flight settles from {edge:.3g} m on" if edge is not None else "") + ")")
         elif kind == "levels":
             summary.append(f"{v}: possibly above 1 m (its time to {lab} levels off there)")
+        elif kind == "flat" and not lab.startswith("1 cm"):
+            summary.append(f"{v}: not shown (it never settles to 1 cm; its time to {lab}, flat in the initial "
+                           f"error, is that of its steady tracking error under the disturbances)")
         elif kind == "flat":
             summary.append(f"{v}: yes over the errors that settle (no growth measured, up to {edge:.3g} m)")
         else:
