@@ -48,7 +48,8 @@ from ..quadrotor.controller import rotor_param_values
 from ..quadrotor.rotors import LAYOUT_ANGLES_DEG, MAX_ROTORS, allocation_numeric
 from . import expressions as X
 from .limits import timing
-from .model import (AttitudeGains, Cascaded, Controller, Differentiator, Disturbances, Geometric, Initial, Noise, PositionGains,
+from .model import (AttitudeGains, Cascaded, Controller, Differentiator, Disturbances, FixedTime, Geometric, Initial,
+                    Noise, PositionGains,
                     Practical, Rotors, Scenario, Simulation, Trajectory, Vehicle, Wind)
 
 __all__ = ["load", "from_dict", "default_path", "shipped"]
@@ -282,8 +283,8 @@ def load(path=None, *, check_gains: bool = True) -> Scenario:
 
 
 _SECTIONS = ("vehicle", "position", "attitude", "differentiator", "trajectory", "disturbances", "initial",
-             "simulation", "controller", "practical", "geometric", "cascaded")
-_OPTIONAL_SECTIONS = ("controller", "practical", "geometric", "cascaded")
+             "simulation", "controller", "practical", "geometric", "cascaded", "fixed_time")
+_OPTIONAL_SECTIONS = ("controller", "practical", "geometric", "cascaded", "fixed_time")
 
 
 def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenario:
@@ -357,7 +358,7 @@ def from_dict(data: dict, file="<dict>", *, check_gains: bool = True) -> Scenari
             and vehicle.rotors is None:
         raise r.err("geometric.form", "'flown' needs a [vehicle.rotors] section: its thrust limits come from the rotors")
     scn = Scenario(name, str(file), vehicle, pos, att, diff, traj, dist, init, sim, controller, practical,
-                   geometric, _cascaded(r, data, controller))
+                   geometric, _cascaded(r, data, controller), _fixed_time(r, data, controller, vehicle, practical))
     _check_controller(r, scn, check_gains)
     return scn
 
@@ -528,8 +529,9 @@ def _rotors(r: _Reader, vehicle_sec) -> Rotors:
     else:
         raise r.err(f"{name}.thrust_max", "missing key (or give k_f and omega_max)")
     drag = {k: r.number(s, name, k, nonneg=True) for k in ("k_d", "k_z") if k in s}
-    if drag and k_f is None:
-        raise r.err(f"{name}.{next(iter(drag))}", "needs k_f (N/(rad/s)^2): rotor drag is per rad/s of rotor speed")
+    nonzero = [k for k, v in drag.items() if v != 0]      # no drag (0, as the writer writes it) needs no k_f
+    if nonzero and k_f is None:
+        raise r.err(f"{name}.{nonzero[0]}", "needs k_f (N/(rad/s)^2): rotor drag is per rad/s of rotor speed")
     # f_min < f_max, the hover thrusts and the geometry (rank, condition): the parameter rules (_check_vehicle)
     return Rotors(layout, arm, f_min, f_max, c_tau_f, tuple(int(x) for x in spin), tau_m, k_f, omega_max, positions,
                   **drag)
@@ -599,6 +601,23 @@ def _cascaded(r: _Reader, data, controller: Controller) -> Cascaded | None:
     vals.update({k: r.number(s, name, k, nonneg=k == "thrust_headroom") for k in scalars})
     # signs and ranges of each gain: the controller's parameter rules (fxtsym.baselines.cascaded.PARAM_RULES)
     return Cascaded(**vals)
+
+
+def _fixed_time(r: _Reader, data, controller: Controller, vehicle: Vehicle, practical) -> FixedTime | None:
+    """``[fixed_time]`` (optional): the fixed-time variant's surface term; its defaults when absent and the variant
+    is 'fixed_time'.  ``limits`` defaults to "practical" when the scenario has rotors and a [practical] section."""
+    name = "fixed_time"
+    if name not in data and controller.variant != "fixed_time":
+        return None
+    s = r.section(name, (), optional=("kappa_x1", "a_x1", "x1_floor", "limits"), data={name: data.get(name, {})})
+    from ..quadrotor.fixed_time import DEFAULTS
+    vals = {k: r.number(s, name, k) if k in s else DEFAULTS[k] for k in ("kappa_x1", "a_x1", "x1_floor")}
+    default_limits = "practical" if (practical is not None and vehicle.rotors is not None) else "none"
+    limits = r.choice(s, name, "limits", ("none", "practical")) if "limits" in s else default_limits
+    if limits == "practical" and (practical is None or vehicle.rotors is None):
+        raise r.err("fixed_time.limits", "'practical' needs a [practical] section and [vehicle.rotors]")
+    # 1/2 <= a < 1, kappa > 0, the floor: the parameter rules (fxtsym.quadrotor.fixed_time.PARAM_RULES)
+    return FixedTime(**vals, limits=limits)
 
 
 def _noise(r: _Reader, sim_sec) -> Noise:

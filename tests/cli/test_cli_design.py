@@ -61,6 +61,7 @@ def test_refusals_are_one_line_exit_2(tmp_path, capsys, argv, words):
     assert not f.exists()
 
 
+@pytest.mark.rotorpy
 def test_rotorpy_vehicle_by_name(tmp_path, capsys):
     require_module("rotorpy", "pip install 'fxtsym[rotorpy]'")
     f = tmp_path / "cf.toml"
@@ -74,8 +75,11 @@ def test_rotorpy_vehicle_by_name(tmp_path, capsys):
     assert rc == 2 and "RotorPy has no vehicle 'nothing'" in err
 
 
+@pytest.mark.slow
 def test_shipped_designed_scenarios_equal_a_fresh_design(tmp_path, capsys):
-    """campaigns/designed/*.toml are `fxtsym design --vehicle P --out ...` with no hand edit (byte for byte)."""
+    """campaigns/designed/*.toml are `fxtsym design --vehicle P --out ...` with no hand edit (byte for byte).
+
+    Slow (about a minute): five designs, each with its flight prediction (a linearisation of the loop)."""
     from conftest import REPO
     shipped = sorted((REPO / "campaigns" / "designed").glob("*.toml"))
     assert {p.stem for p in shipped} >= {"paper_vehicle", "hummingbird", "crazyflie", "hexacopter", "stretched_x"}
