@@ -499,6 +499,8 @@ GROWTH_DOC = {
                    " *  the surface; it grows like the paper's law: saturate thrust and torque to the actuators' limits."),
     "geometric": ("  This is the geometric\n *  baseline (Lee, Leok, McClamroch), not the paper's law: thrust and torque grow "
                   "linearly with the\n *  errors; saturate them to the actuators' limits (README.md, \"Variant\")."),
+    "cascaded": ("  This is the cascaded\n *  baseline (PX4's structure), not the paper's law: its thrust and torque stay within "
+                 "the rotors'\n *  limits (README.md, \"Variant\")."),
 }
 
 
