@@ -6,16 +6,25 @@ the output folder (the rule of :mod:`fxtsym.core.files`):
 
 * ``campaign.json``: what the campaign is (the spec's values, the sha256 of each variant's scenario
   and of the generated controller) -- a rerun into the same folder must be the same campaign, else
-  it is refused before anything is written -- and, at the end, the counts and wall time;
+  it is refused before anything is written -- and, at the end, the counts and wall time.  It is
+  written atomically with a ``checksum`` (the sha256 of the rest); read back, a damaged, truncated
+  or edited campaign.json is not trusted: it is reported (``rejected_campaign_json``) and its run
+  history is not carried on, and the parts are checked on their own (:mod:`.store`);
 * ``spec.toml`` (a copy), ``scenarios/<variant>.toml`` and ``generated/<variant>/`` (generated once
   per run and variant; compiled once per worker process, from the native cache);
-* ``parts/``: one file per finished flight (:mod:`.store`); a rerun flies only what is missing;
+* ``parts/``: one file per finished flight (:mod:`.store`); a rerun flies only what is missing; a part
+  that does not match the sample the spec gives for its index is flown again and reported
+  (``rejected_parts``), never merged;
 * ``flights.parquet`` (``flights.csv`` with ``csv``): one row per flight, written when the run
   ends (also after Ctrl-C, with what is finished);
 * ``report.md`` and its figures (:mod:`.report`); ``trajectories/`` only with ``keep_trajectories``.
 
 Ctrl-C keeps every finished flight (parts and ``flights.parquet``), says how to resume and raises
 :class:`fxtsym.core.interrupt.Interrupted` (exit 130).
+
+Before anything is written: ``workers`` is checked against the machine (:mod:`.resources`), a
+``scheduler`` address is parsed, and the scheduler is connected to (within
+:data:`~.resources.CONNECT_TIMEOUT_S` seconds), each failure an InputError of one line.
 """
 from __future__ import annotations
 
@@ -31,10 +40,11 @@ import numpy as np
 
 from .. import __version__
 from ..core import interrupt
-from ..core.errors import InputError
+from ..core.errors import InputError, excerpt
 from ..core.files import OutputFolder, atomic_write
 from ..core.interrupt import Interrupted
 from . import store
+from .resources import check_scheduler_address, check_workers
 from .samples import expand, flight_task, reference_at_zero
 from .spec import Spec, load_spec
 from .variants import bundle_files, bundle_key, variant_toml
@@ -42,6 +52,8 @@ from .variants import bundle_files, bundle_key, variant_toml
 __all__ = ["run_campaign", "prepare", "EXTRA_MODULES"]
 
 CAMPAIGN_JSON = "campaign.json"
+#: rejected parts listed in campaign.json (the count is always given)
+MAX_LISTED = 20
 #: what the ``campaign`` extra installs: (module, pip requirement)
 EXTRA_MODULES = (("distributed", "dask[distributed]"), ("pyarrow", "pyarrow"), ("tqdm", "tqdm"))
 
@@ -85,11 +97,43 @@ def prepare(spec_path) -> Prepared:
     return Prepared(load_spec(spec_path))
 
 
-def _read_json(p: Path):
+#: the largest campaign.json read
+MAX_CAMPAIGN_JSON_BYTES = 1 << 24
+
+
+def _checksum(record: dict) -> str:
+    body = {k: v for k, v in record.items() if k != "checksum"}
+    return _sha(json.dumps(body, sort_keys=True, default=str, separators=(",", ":")).encode())
+
+
+def _campaign_text(record: dict) -> str:
+    """campaign.json's text: ``record`` with its ``checksum``."""
+    rec = json.loads(json.dumps(record, default=str))
+    rec["checksum"] = _checksum(rec)
+    return json.dumps(rec, indent=1, sort_keys=True) + "\n"
+
+
+def read_campaign_json(p: Path):
+    """(the record of campaign.json, None) if it is a regular file of JSON whose checksum matches; (None, None) if
+    there is none; (None, the reason) if it is damaged, truncated or edited."""
+    import stat
     try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
+        st = os.lstat(p)
+    except FileNotFoundError:
+        return None, None
+    except OSError as exc:
+        return None, f"cannot be read ({exc.strerror or exc})"
+    if not stat.S_ISREG(st.st_mode):
+        return None, "is not a regular file"
+    if st.st_size > MAX_CAMPAIGN_JSON_BYTES:
+        return None, f"is larger than {MAX_CAMPAIGN_JSON_BYTES} bytes"
+    try:
+        rec = json.loads(p.read_bytes().decode("utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return None, "is not complete JSON (damaged or truncated)"
+    if not isinstance(rec, dict) or rec.get("checksum") != _checksum(rec):
+        return None, "was edited or damaged (its checksum does not match)"
+    return rec, None
 
 
 def _generate(prep: Prepared, folder: OutputFolder, previous: dict | None) -> dict:
@@ -122,15 +166,18 @@ def _generate(prep: Prepared, folder: OutputFolder, previous: dict | None) -> di
 
 
 def _check_same(folder: OutputFolder, ident: dict):
-    prev = _read_json(folder.path / CAMPAIGN_JSON)
+    """(the previous record or None, the reason campaign.json was not trusted or None)."""
+    prev, why = read_campaign_json(folder.path / CAMPAIGN_JSON)
     if prev is None:
-        return None
+        return None, why
     if prev.get("identity") != json.loads(json.dumps(ident)):
         old = prev.get("identity", {}) or {}
         what = [k for k in ident if old.get(k) != json.loads(json.dumps(ident[k]))]
         raise InputError(f"--out {str(folder.path)!r} holds the flights of another campaign ({', '.join(what)} "
                          f"differ); rule: rerun the same spec to resume it, or use a new folder")
-    return prev
+    if not isinstance(prev.get("runs", []), list) or not isinstance(prev.get("controllers", {}), dict):
+        return None, "does not hold a list of runs and the controllers"
+    return prev, None
 
 
 def _converged(out: dict, within: float) -> bool:
@@ -151,18 +198,22 @@ def run_campaign(spec_path, out, *, scheduler=None, workers=None, csv=False, kee
     (also in ``campaign.json``).  ``fly``/``on_progress``: see :func:`fxtsym.campaign.runner.run_flights`."""
     t0 = time.perf_counter()
     _require_extra()
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise InputError(f"--workers={workers!r} breaks the rule: a positive integer")
     if scheduler is not None and workers is not None:
         raise InputError("--workers applies to the LocalCluster this command starts; rule: with --scheduler the "
                          "existing cluster's workers run the flights (omit --workers)")
+    workers = check_workers(workers)
+    if scheduler is not None:
+        scheduler = check_scheduler_address(scheduler)
     prep = prepare(spec_path)                       # every check before anything is written or started
-    folder = OutputFolder(out, "campaign", force=force)
     work = None
     try:
-        if len(store.finished(folder.path / "parts", clean=False)) < prep.spec.n_flights:
+        parts = Path(os.path.abspath(os.fspath(out))) / "parts"
+        if store.count_parts(parts) < prep.spec.n_flights:
             from .runner import cluster
             work = cluster(scheduler, workers)     # a LocalCluster starts now, in the background
+            if scheduler is not None:
+                work.client()                      # connect (a few seconds at most) before anything is written
+        folder = OutputFolder(out, "campaign", force=force)
         return _run(prep, spec_path, folder, work, scheduler=scheduler, workers=workers, csv=csv,
                     keep_trajectories=keep_trajectories, progress=progress, report=report, fly=fly,
                     on_progress=on_progress, t0=t0)
@@ -176,13 +227,16 @@ def _run(prep, spec_path, folder, work, *, scheduler, workers, csv, keep_traject
     out = folder.path
     spec = prep.spec
     ident = prep.identity()
-    previous = _check_same(folder, ident)
+    previous, untrusted = _check_same(folder, ident)
     folder.write_bytes("spec.toml", Path(spec_path).read_bytes())
     gens = _generate(prep, folder, previous)
     record = {"identity": ident, "controllers": {v: g["ident"] for v, g in gens.items()},
               "fxtsym_version": __version__, "spec_file": str(spec_path)}
-    folder.write_text(CAMPAIGN_JSON, json.dumps({**record, "state": "running", "runs": (previous or {}).get("runs", [])},
-                                                indent=1, sort_keys=True) + "\n")
+    key = store.campaign_key({"identity": ident, "controllers": record["controllers"]})
+    by_index = {s["index"]: s for s in prep.samples}
+    expected = store.Expected(key, by_index, tuple(spec.variants), prep.duration)
+    folder.write_text(CAMPAIGN_JSON, _campaign_text({**record, "state": "running",
+                                                     "runs": (previous or {}).get("runs", [])}))
     parts = folder.subfolder("parts")
     parts.mkdir(exist_ok=True)
     tdir = None
@@ -194,8 +248,8 @@ def _run(prep, spec_path, folder, work, *, scheduler, workers, csv, keep_traject
         files = bundle_files(g["dir"], prep.texts[v])
         keys[v] = bundle_key(files)
         bundles[keys[v]] = files
-    done = store.finished(parts)
-    by_index = {s["index"]: s for s in prep.samples}
+    usable, rejected_before = store.scan_parts(parts, expected)
+    done = {k for k, r in usable.items() if r.get("status") == "ok"}
     tasks = []
     for s in prep.samples:
         task = None
@@ -214,7 +268,9 @@ def _run(prep, spec_path, folder, work, *, scheduler, workers, csv, keep_traject
         row["converged"] = _converged(outcome, prep.converged_within)
         if tdir is not None and "trajectory" in outcome:
             _save_trajectory(tdir, name, outcome["trajectory"], outcome["trajectory_layout"])
-        store.write_part(parts, row)
+        store.write_part(parts, row, key)
+        stats["flown"] += 1                         # counted as written: also what an interrupted run flew
+        stats["failed"] += row.get("status") != "ok"
 
     stats = {"flown": 0, "failed": 0}
     interrupted = False
@@ -224,15 +280,22 @@ def _run(prep, spec_path, folder, work, *, scheduler, workers, csv, keep_traject
         if work is None:
             work = cluster(scheduler, workers)
         try:
-            stats = run_flights(work.client(), bundles, tasks, on_row, progress=progress, total=total,
-                                initial=total - len(tasks), fly=fly, on_progress=on_progress)
+            run_flights(work.client(), bundles, tasks, on_row, progress=progress, total=total,
+                        initial=total - len(tasks), fly=fly, on_progress=on_progress)
         except KeyboardInterrupt:
             interrupted = True
+        except BaseException as exc:
+            with interrupt.deferred():
+                folder.write_text(CAMPAIGN_JSON, _campaign_text({
+                    **record, "state": "failed", "error": excerpt(f"{type(exc).__name__}: {exc}", 300),
+                    "runs": list((previous or {}).get("runs", [])) + [{**stats, "interrupted": False,
+                                                                        "failed_run": True}]}))
+            raise
         finally:
             work.close()
     fly_s = time.perf_counter() - t_fly
     with interrupt.deferred():
-        rows = store.read_parts(parts, spec.variants)
+        rows, rejected = store.read_parts(parts, expected)
         tbl = store.table(rows)
         written = store.write_table(folder, tbl, csv)
     n_ok = sum(1 for r in rows if r.get("status") == "ok")
@@ -243,9 +306,17 @@ def _run(prep, spec_path, folder, work, *, scheduler, workers, csv, keep_traject
                "flights_finished": n_ok, "flights_failed": len(rows) - n_ok, "flown_this_run": stats["flown"],
                "skipped_this_run": total - len(tasks), "flights_wall_s": fly_s, "files": written,
                "scheduler": this_run["scheduler"], "runs": list((previous or {}).get("runs", [])) + [this_run]}
+    this_run["rejected_parts"] = len(rejected_before)
+    if rejected_before:
+        summary["rejected_parts"] = [{"part": n, "reason": r} for n, r in rejected_before[:MAX_LISTED]]
+        summary["rejected_parts_count"] = len(rejected_before)
+    if rejected:
+        summary["rejected_parts_left"] = [{"part": n, "reason": r} for n, r in rejected[:MAX_LISTED]]
+    if untrusted is not None:
+        summary["rejected_campaign_json"] = untrusted
     if interrupted:
         summary["partial"] = True
-        folder.write_text(CAMPAIGN_JSON, json.dumps(summary, indent=1, sort_keys=True) + "\n")
+        folder.write_text(CAMPAIGN_JSON, _campaign_text(summary))
         how = f"fxtsym campaign --spec {spec_path} --out {out}" + (f" --scheduler {scheduler}" if scheduler else "")
         raise Interrupted(f"interrupted: {n_ok} of {total} flights are finished and kept in {folder.path} (parts/ "
                           f"and flights.parquet); resume with: {how}", summary)
@@ -256,12 +327,12 @@ def _run(prep, spec_path, folder, work, *, scheduler, workers, csv, keep_traject
         except KeyboardInterrupt:
             summary["partial"] = True
             summary["missing"] = ["report"]
-            folder.write_text(CAMPAIGN_JSON, json.dumps(summary, indent=1, sort_keys=True, default=str) + "\n")
+            folder.write_text(CAMPAIGN_JSON, _campaign_text(summary))
             raise Interrupted(f"interrupted while writing the report: the {n_ok} finished flights are in "
                               f"{folder.path / 'flights.parquet'}; rerun the same command to write the report "
                               f"(nothing is flown again)", summary) from None
     summary["wall_s"] = time.perf_counter() - t0
     summary["runs"][-1]["wall_s"] = round(summary["wall_s"], 3)
-    folder.write_text(CAMPAIGN_JSON, json.dumps(summary, indent=1, sort_keys=True, default=str) + "\n")
+    folder.write_text(CAMPAIGN_JSON, _campaign_text(summary))
     folder.finish()
     return summary

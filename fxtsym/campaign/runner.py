@@ -32,18 +32,12 @@ from distributed import Client, KilledWorker, LocalCluster, WorkerPlugin, as_com
 
 from ..core import interrupt
 from . import flight as F
+from .resources import CONNECT_TIMEOUT_S, default_workers
 
 __all__ = ["CampaignSetup", "Cluster", "cluster", "run_flights", "ALLOWED_FAILURES", "default_workers"]
 
 #: extra attempts of a flight whose worker died (LocalCluster)
 ALLOWED_FAILURES = 2
-
-
-def default_workers() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
 
 
 class CampaignSetup(WorkerPlugin):
@@ -122,11 +116,13 @@ class Cluster:
                                    f"workers are spawned processes that import the script)") from None
             else:
                 try:
-                    self._client = Client(self.scheduler, timeout="15s", set_as_default=False)
-                except (OSError, TimeoutError) as exc:
-                    from ..core.errors import InputError
-                    raise InputError(f"--scheduler {self.scheduler!r}: cannot connect ({exc}); rule: the address "
-                                     f"of a running Dask scheduler, e.g. tcp://HOST:8786") from None
+                    self._client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
+                except Exception as exc:                # noqa: BLE001 (OSError, TimeoutError, ValueError, ...)
+                    from ..core.errors import InputError, excerpt
+                    first = (str(exc).strip().splitlines() or [""])[0]
+                    raise InputError(f"--scheduler {excerpt(self.scheduler)}: no Dask scheduler answered within "
+                                     f"{CONNECT_TIMEOUT_S} s ({type(exc).__name__}: {excerpt(first, 200)}); rule: "
+                                     f"the address of a running Dask scheduler, e.g. tcp://HOST:8786") from None
         return self._client
 
     def close(self):

@@ -35,7 +35,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..core.errors import ScenarioError
+from ..core.errors import ScenarioError, excerpt
 
 __all__ = ["SpecError", "Dimension", "Group", "Spec", "load_spec", "DIMENSIONS", "DIRECTIONS", "VARIANT_SECTION",
            "MAX_FLIGHTS"]
@@ -154,43 +154,43 @@ def _scenario_path(file: Path, key: str, value) -> Path:
     """A shipped scenario's name, or a path relative to the spec's folder."""
     from ..scenarios import shipped
     if not isinstance(value, str) or not value:
-        raise SpecError(file, key, f"must be a shipped scenario's name or a path to a TOML file, got {value!r}")
+        raise SpecError(file, key, f"must be a shipped scenario's name or a path to a TOML file, got {excerpt(value)}")
     if "/" not in value and not value.endswith(".toml"):
         p = shipped(value)
         if not p.is_file():
-            raise SpecError(file, key, f"no shipped scenario {value!r}; rule: a name of fxtsym/scenarios/*.toml "
+            raise SpecError(file, key, f"no shipped scenario {excerpt(value)}; rule: a name of fxtsym/scenarios/*.toml "
                                        f"or a path ending in .toml")
         return p
     p = Path(value)
     if not p.is_absolute():
         p = file.parent / p
     if not p.is_file():
-        raise SpecError(file, key, f"{value!r}: no such file (paths are relative to the spec's folder)")
+        raise SpecError(file, key, f"{excerpt(value)}: no such file (paths are relative to the spec's folder)")
     return p
 
 
 def _number(file, key, v, lo=-math.inf, hi=math.inf, *, integer=False):
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise SpecError(file, key, f"must be a number, got {v!r}")
+        raise SpecError(file, key, f"must be a number, got {excerpt(v)}")
     if integer and not isinstance(v, int):
-        raise SpecError(file, key, f"must be an integer, got {v!r}")
+        raise SpecError(file, key, f"must be an integer, got {excerpt(v)}")
     try:
         x = float(v)
     except OverflowError:
-        raise SpecError(file, key, f"must be finite, got an integer of {len(str(v))} digits") from None
+        raise SpecError(file, key, f"must be finite, got an integer of {v.bit_length()} bits") from None
     if not math.isfinite(x):
-        raise SpecError(file, key, f"must be finite, got {v!r}")
+        raise SpecError(file, key, f"must be finite, got {excerpt(v)}")
     if not lo <= x <= hi:
-        raise SpecError(file, key, f"must be in [{lo:g}, {hi:g}], got {v!r}")
+        raise SpecError(file, key, f"must be in [{lo:g}, {hi:g}], got {excerpt(v)}")
     return int(v) if integer else x
 
 
 def _table(file, key, v, allowed):
     if not isinstance(v, dict):
-        raise SpecError(file, key, f"must be a table, got {v!r}")
+        raise SpecError(file, key, f"must be a table, got {excerpt(v)}")
     extra = sorted(set(v) - set(allowed))
     if extra:
-        raise SpecError(file, f"{key}.{extra[0]}", f"unknown key (allowed: {', '.join(allowed)})")
+        raise SpecError(file, f"{key}.{excerpt(extra[0], 40)}", f"unknown key (allowed: {', '.join(allowed)})")
     return v
 
 
@@ -202,7 +202,7 @@ def _scalar_dim(file, key, name, v) -> Dimension:
         _table(file, key, v, ("values",))
         vals = v["values"]
         if not isinstance(vals, list) or not vals or len(vals) > MAX_GRID:
-            raise SpecError(file, f"{key}.values", f"must be a list of 1 to {MAX_GRID} numbers, got {vals!r}")
+            raise SpecError(file, f"{key}.values", f"must be a list of 1 to {MAX_GRID} numbers, got {excerpt(vals)}")
         return Dimension(name, "grid", tuple(_number(file, f"{key}.values[{i}]", x, lo, hi) for i, x in enumerate(vals)))
     if "distribution" in v:
         _table(file, key, v, ("from", "to", "distribution"))
@@ -218,7 +218,7 @@ def _scalar_dim(file, key, name, v) -> Dimension:
     if "distribution" in v:
         dist = v["distribution"]
         if dist not in ("uniform", "log_uniform"):
-            raise SpecError(file, f"{key}.distribution", f"must be 'uniform' or 'log_uniform', got {dist!r}")
+            raise SpecError(file, f"{key}.distribution", f"must be 'uniform' or 'log_uniform', got {excerpt(dist)}")
         if dist == "log_uniform" and not a > 0:
             raise SpecError(file, f"{key}.from", f"a log_uniform range needs from > 0, got {a:g}")
         return Dimension(name, "random", low=a, high=b, distribution=dist)
@@ -227,7 +227,7 @@ def _scalar_dim(file, key, name, v) -> Dimension:
     n = _number(file, f"{key}.count", v["count"], 1, MAX_GRID, integer=True)
     spacing = v.get("spacing", "linear")
     if spacing not in ("linear", "log"):
-        raise SpecError(file, f"{key}.spacing", f"must be 'linear' or 'log', got {spacing!r}")
+        raise SpecError(file, f"{key}.spacing", f"must be 'linear' or 'log', got {excerpt(spacing)}")
     if spacing == "log" and not a > 0:
         raise SpecError(file, f"{key}.from", f"log spacing needs from > 0, got {a:g}")
     if n == 1:
@@ -260,7 +260,7 @@ def _direction_dim(file, key, name, v) -> Dimension:
         unit = tuple(x / norm for x in xs) + ((0.0,) if horizontal else ())
         return Dimension(name, "fixed", (unit,))
     what = "an axis [x, y] in the horizontal plane" if horizontal else "a vector [x, y, z]"
-    raise SpecError(file, key, f"must be {{count = N}}, 'random' or {what}, got {v!r}")
+    raise SpecError(file, key, f"must be {{count = N}}, 'random' or {what}, got {excerpt(v)}")
 
 
 def _group(file, i, g) -> Group:
@@ -269,7 +269,7 @@ def _group(file, i, g) -> Group:
     _table(file, key, g, allowed)
     name = g.get("name", f"group{i}")
     if not isinstance(name, str) or not name.isidentifier():
-        raise SpecError(file, f"{key}.name", f"must be an identifier (letters, digits, _), got {name!r}")
+        raise SpecError(file, f"{key}.name", f"must be an identifier (letters, digits, _), got {excerpt(name)}")
     samples = _number(file, f"{key}.samples", g.get("samples", 1), 1, MAX_FLIGHTS, integer=True)
     dims = []
     for d in DIMENSIONS:
@@ -296,27 +296,27 @@ def load_spec(path) -> Spec:
     data = read_toml(file, SpecError, "campaign spec")
     extra = sorted(set(data) - set(_TOP))
     if extra:
-        raise SpecError(file, extra[0], f"unknown key (allowed: {', '.join(_TOP)})")
+        raise SpecError(file, excerpt(extra[0], 40), f"unknown key (allowed: {', '.join(_TOP)})")
     for k in ("scenario", "variants", "seed", "group"):
         if k not in data:
             raise SpecError(file, k, "missing key")
     name = data.get("name", file.stem)
     if not isinstance(name, str) or not name.isidentifier():
-        raise SpecError(file, "name", f"must be an identifier (letters, digits, _), got {name!r}")
+        raise SpecError(file, "name", f"must be an identifier (letters, digits, _), got {excerpt(name)}")
     scenario = _scenario_path(file, "scenario", data["scenario"])
     variants = data["variants"]
     if not isinstance(variants, list) or not variants:
-        raise SpecError(file, "variants", f"must be a non-empty list of variants {list(VARIANTS)}, got {variants!r}")
+        raise SpecError(file, "variants", f"must be a non-empty list of variants {list(VARIANTS)}, got {excerpt(variants)}")
     for i, v in enumerate(variants):
         if v not in VARIANTS:
-            raise SpecError(file, f"variants[{i}]", f"must be one of {', '.join(VARIANTS)}, got {v!r}")
+            raise SpecError(file, f"variants[{i}]", f"must be one of {', '.join(VARIANTS)}, got {excerpt(v)}")
     if len(set(variants)) != len(variants):
-        raise SpecError(file, "variants", f"lists a variant twice: {variants!r}")
+        raise SpecError(file, "variants", f"lists a variant twice: {excerpt(variants)}")
     secs = _table(file, "variant_sections", data.get("variant_sections", {}), tuple(VARIANT_SECTION))
     sections = {v: _scenario_path(file, f"variant_sections.{v}", p) for v, p in secs.items()}
     seed = data["seed"]
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
-        raise SpecError(file, "seed", f"must be an integer in [0, 2^63), got {seed!r}")
+        raise SpecError(file, "seed", f"must be an integer in [0, 2^63), got {excerpt(seed)}")
     duration = _number(file, "duration", data["duration"], 1e-3, 1e5) if "duration" in data else None
     conv = _number(file, "converged_within", data["converged_within"], 0.0, 1e5) if "converged_within" in data \
         else None

@@ -46,6 +46,14 @@ def run(args) -> int:
     s = run_campaign(args.spec, Path(args.out), scheduler=args.scheduler, workers=args.workers, csv=args.csv,
                      keep_trajectories=args.keep_trajectories, force=args.force,
                      progress=False if args.quiet else None)
+    import sys
+    if s.get("rejected_campaign_json"):
+        print(f"fxtsym campaign: warning: {Path(args.out) / 'campaign.json'} {s['rejected_campaign_json']}; not "
+              f"trusted (its run history is not carried on; every part was checked on its own)", file=sys.stderr)
+    if s.get("rejected_parts_count"):
+        first = s["rejected_parts"][0]
+        print(f"fxtsym campaign: warning: {s['rejected_parts_count']} part files did not match the spec and were flown "
+              f"again, never merged (first: {first['part']} {first['reason']}; all in campaign.json)", file=sys.stderr)
     print(f"fxtsym campaign: {s['flights_finished']} of {s['flights_total']} flights finished "
           f"({s['flown_this_run']} flown now, {s['skipped_this_run']} already done, {s['flights_failed']} failed) in "
           f"{s['wall_s']:.3g} s; report in {Path(args.out) / 'report.md'}")

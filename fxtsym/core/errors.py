@@ -61,3 +61,16 @@ def positive_finite(name: str, value) -> float:
     if not math.isfinite(v) or v <= 0:
         raise InputError(f"{name}={value!r} breaks the rule: must be a positive finite number")
     return v
+
+
+def excerpt(value, limit: int = 80) -> str:
+    """``repr(value)``, cut to about ``limit`` characters (with the length of what was cut): an error message
+    quotes a bad value, never all of a 500 KB one."""
+    try:
+        text = repr(value)
+    except Exception:                       # noqa: BLE001 (a broken __repr__ must not hide the error)
+        text = f"<{type(value).__name__}>"
+    if len(text) <= limit:
+        return text
+    n = f" of {len(value)} entries" if isinstance(value, (list, tuple, dict, str)) else ""
+    return f"{text[:limit]}... ({len(text)} characters{n})"

@@ -6,12 +6,18 @@ rule, raised before anything is written):
 * ``--out`` must be a folder or absent: an existing file, the file-system root, or a folder
   holding the fxtsym sources is refused;
 * a folder holding the output of ``fxtsym generate`` (a ``manifest.json`` with ``"generator":
-  "fxtsym generate"``, e.g. the repository's ``generated/``) is written by ``generate`` only,
-  even with ``--force``;
+  "fxtsym generate"``, e.g. the repository's ``generated/``), or any folder below one, by any path
+  (the given one or the one a symbolic link leads to), is written by ``generate`` only, even with
+  ``--force``;
 * any other non-empty folder is accepted only if every file in it was written there by the same
   command before, as listed in its marker :data:`OUTPUT_MARKER` (``.fxtsym-output.json``);
   ``--force`` lifts this rule (files not written by fxtsym are then left alone, unless a file of
   the same name is written);
+* the marker is data, not authority: it is honoured only if it is a regular file of JSON whose
+  ``files`` are plain names of files the command itself writes (:data:`OUTPUT_NAMES`); a marker
+  that lists anything else (a path, ``..``, an absolute path, a name the command never writes,
+  e.g. a user's file) is refused in one line, even with ``--force``, and nothing is deleted.  The
+  cleanup removes only regular files (never a symbolic link, never a folder) of those names;
 * the folder must be writable (checked by creating and removing a probe file).
 
 Every file is written to a temporary name (``.fxtsym-tmp-*`` in the same folder) and renamed
@@ -24,13 +30,15 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
+import stat
 import tempfile
 from pathlib import Path
 
 from .errors import InputError
 
 __all__ = ["OutputFolder", "OUTPUT_MARKER", "GENERATE_MANIFEST", "GENERATOR_ID", "TMP_PREFIX", "is_generated",
-           "atomic_write"]
+           "atomic_write", "OUTPUT_NAMES", "generated_ancestor", "MAX_MARKER_BYTES"]
 
 #: the marker of a folder written by fxtsym run / verify / simulate
 OUTPUT_MARKER = ".fxtsym-output.json"
@@ -39,6 +47,19 @@ GENERATE_MANIFEST = "manifest.json"
 GENERATOR_ID = "fxtsym generate"
 #: prefix of the temporary names of files being written
 TMP_PREFIX = ".fxtsym-tmp-"
+#: the largest marker read
+MAX_MARKER_BYTES = 1 << 20
+#: the names each command writes into its folder (one regular expression per command, matched in full): the
+#: only names its marker may list, and the only names it may write
+OUTPUT_NAMES = {
+    "simulate": r"(metrics\.json|claims\.md|trajectory\.(npz|csv)|sweeps\.(md|json)|[a-z0-9_]+\.png)",
+    "verify": r"(report\.(json|md)|phi_certificate\.json)",
+    "run": r"(summary\.(json|md)|generate|verify|simulate)",
+    "campaign": r"(campaign\.json|spec\.toml|scenarios|generated|parts|trajectories|flights\.(parquet|csv)|"
+                r"report\.md|fig_[A-Za-z0-9_]+\.png)",
+}
+#: the names of a command not in OUTPUT_NAMES (plain names)
+_PLAIN = r"[A-Za-z0-9_][A-Za-z0-9_.-]*"
 
 
 def is_generated(folder) -> bool:
@@ -52,6 +73,19 @@ def is_generated(folder) -> bool:
     except (OSError, ValueError):
         return False
     return isinstance(data, dict) and data.get("generator") == GENERATOR_ID
+
+
+def generated_ancestor(path) -> Path | None:
+    """The folder written by ``fxtsym generate`` that ``path`` is or lies below, or None.
+
+    Both the path as given (made absolute) and the path its symbolic links lead to are walked up to the root,
+    so a link into ``generated/`` or a link inside it does not hide it."""
+    given = Path(os.path.abspath(os.fspath(path)))
+    for start in (given, given.resolve()):
+        for folder in (start, *start.parents):
+            if is_generated(folder):
+                return folder
+    return None
 
 
 def _package_dir() -> Path:
@@ -74,18 +108,58 @@ def atomic_write(path, data: bytes, prefix: str = TMP_PREFIX) -> Path:
     return path
 
 
+def _excerpt(value, n: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
+
+
 def _read_marker(folder: Path):
+    """The marker's data, None if there is no marker; a marker that is no regular file of JSON with a ``command``
+    and a list of ``files`` is an InputError (it is not ours, or it was damaged or forged)."""
     p = folder / OUTPUT_MARKER
-    if p.is_symlink() or not p.is_file():
-        return None
     try:
-        with open(p, "rb") as fh:
-            data = json.loads(fh.read(1 << 24).decode("utf-8"))
-    except (OSError, ValueError):
+        st = os.lstat(p)
+    except FileNotFoundError:
         return None
-    if not isinstance(data, dict) or not isinstance(data.get("files"), list):
-        return None
+    except OSError as exc:
+        raise InputError(f"--out {str(folder)!r}: its marker {OUTPUT_MARKER} cannot be read "
+                         f"({exc.strerror or exc}); rule: a marker written by fxtsym") from None
+    rule = f"rule: a marker written by fxtsym (delete {OUTPUT_MARKER} if the folder is yours)"
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"--out {str(folder)!r}: its marker {OUTPUT_MARKER} is not a regular file; {rule}")
+    if st.st_size > MAX_MARKER_BYTES:
+        raise InputError(f"--out {str(folder)!r}: its marker {OUTPUT_MARKER} is {st.st_size} bytes, more than "
+                         f"{MAX_MARKER_BYTES}; {rule}")
+    try:
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            data = json.loads(fh.read(MAX_MARKER_BYTES + 1).decode("utf-8"))
+    except (OSError, ValueError, RecursionError) as exc:
+        raise InputError(f"--out {str(folder)!r}: its marker {OUTPUT_MARKER} is not valid JSON "
+                         f"({type(exc).__name__}); {rule}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("files"), list) or not isinstance(data.get("command"),
+                                                                                                 str):
+        raise InputError(f"--out {str(folder)!r}: its marker {OUTPUT_MARKER} is not an object with a command and a "
+                         f"list of files ({_excerpt(data)}); {rule}")
     return data
+
+
+def _name_rule(command: str) -> re.Pattern:
+    return re.compile(OUTPUT_NAMES.get(command, _PLAIN))
+
+
+def _check_marker_files(folder: Path, marker: dict, command: str) -> list:
+    """The marker's files, each a plain name ``command`` writes; else an InputError (nothing is deleted)."""
+    names = marker["files"]
+    pattern = _name_rule(command)
+    for f in names:
+        ok = (isinstance(f, str) and f not in ("", ".", "..", OUTPUT_MARKER) and "/" not in f and "\\" not in f
+              and "\0" not in f and not f.startswith(TMP_PREFIX) and pattern.fullmatch(f) is not None)
+        if not ok:
+            raise InputError(f"--out {str(folder)!r}: its marker {OUTPUT_MARKER} lists {_excerpt(f)}, which is not "
+                             f"the plain name of a file fxtsym {command} writes; rule: a marker lists only the "
+                             f"command's own files (delete the marker if the folder is yours); nothing was deleted")
+    return sorted(set(names))
 
 
 class OutputFolder:
@@ -116,15 +190,17 @@ class OutputFolder:
         if pkg.is_relative_to(real) or real.is_relative_to(pkg):
             raise InputError(f"--out {str(out)!r} holds or is inside the fxtsym sources; rule: must be a dedicated "
                              f"folder")
+        gen = generated_ancestor(out)
+        if gen is not None:
+            where = "holds" if gen in (out, real) else f"is inside {str(gen)!r}, which holds"
+            raise InputError(f"--out {str(out)!r} {where} the output of `fxtsym generate` ({GENERATE_MANIFEST}); "
+                             f"rule: only `fxtsym generate` writes there or below; choose another folder for {who}")
         if not out.is_dir():
             return []
-        if is_generated(out):
-            raise InputError(f"--out {str(out)!r} holds the output of `fxtsym generate` ({GENERATE_MANIFEST}); "
-                             f"rule: only `fxtsym generate` writes there; choose another folder for {who}")
         marker = _read_marker(out)
         ours = set()
         if marker is not None and marker.get("command") == self.command:
-            ours = {f for f in marker["files"] if isinstance(f, str)}
+            ours = set(_check_marker_files(out, marker, self.command))
         try:
             entries = sorted(os.listdir(out))
         except OSError as exc:
@@ -137,11 +213,12 @@ class OutputFolder:
                      if marker is not None and marker.get("command") != self.command else "")
             raise InputError(f"--out {str(out)!r} holds {foreign[0]!r}, which {who} did not write{other}; rule: use "
                              f"an empty or new folder, a folder {who} wrote before, or --force")
-        # leftovers of an interrupted write (ours by their prefix)
+        # leftovers of an interrupted write (ours by their prefix; regular files only)
         for e in entries:
             if e.startswith(TMP_PREFIX):
                 with contextlib.suppress(OSError):
-                    (out / e).unlink()
+                    if stat.S_ISREG(os.lstat(out / e).st_mode):
+                        os.unlink(out / e)
         return sorted(ours)
 
     def _create(self):
@@ -162,8 +239,10 @@ class OutputFolder:
         atomic_write(self.path / OUTPUT_MARKER, (json.dumps(data, indent=1, sort_keys=True) + "\n").encode())
 
     def _claim(self, name: str) -> Path:
-        if "/" in name or name in ("", ".", "..") or name == OUTPUT_MARKER or name.startswith(TMP_PREFIX):
-            raise InputError(f"output file name {name!r}; rule: a plain file name")
+        if ("/" in name or name in ("", ".", "..") or name == OUTPUT_MARKER or name.startswith(TMP_PREFIX)
+                or _name_rule(self.command).fullmatch(name) is None):
+            raise InputError(f"output file name {name!r}; rule: a plain name of a file fxtsym {self.command} writes "
+                             f"(fxtsym.core.files.OUTPUT_NAMES)")
         if name not in self.written:
             self.written.append(name)
             self._update_marker()
@@ -208,9 +287,9 @@ class OutputFolder:
         """Remove the files a previous run of this command listed and this run did not write."""
         for name in self._previous:
             if name not in self.written:
-                p = self.path / name
-                if p.is_file() and not p.is_symlink():
-                    with contextlib.suppress(OSError):
-                        p.unlink()
+                p = self.path / name                 # a plain name of ours (_check_marker_files)
+                with contextlib.suppress(OSError):
+                    if stat.S_ISREG(os.lstat(p).st_mode):     # a regular file: never a link, never a folder
+                        os.unlink(p)
         self._previous = []
         self._update_marker()

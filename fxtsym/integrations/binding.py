@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import ctypes
 import enum
+import math
 import re
 
 import numpy as np
@@ -36,10 +37,11 @@ import numpy as np
 from ..codegen.build import HOST_CFLAGS
 from ..codegen.capi import KINDS
 from ..codegen.native import build_library, load_library
-from ..core.errors import FxtError, InputError
+from ..core.errors import FxtError, InputError, excerpt, is_real_number
 from ..sim.artifacts import Artifacts, load_artifacts
 
-__all__ = ["load", "Controller", "Struct", "Status", "ControllerError", "PRECISIONS"]
+__all__ = ["load", "Controller", "Struct", "Status", "ControllerError", "DtError", "PRECISIONS", "real_array",
+           "real_dt"]
 
 PRECISIONS = ("double", "float")
 
@@ -70,6 +72,50 @@ class ControllerError(FxtError):
     def __init__(self, message, status, command=None, rule=None, member=None):
         super().__init__(message)
         self.status, self.command, self.rule, self.member = Status(status), command, rule, member
+
+
+class DtError(ControllerError, InputError):
+    """``dt`` is a real number but not a finite positive one in the controller's precision: the C refused it
+    (``status`` DT or NONFINITE, the safe command in ``command``); an :class:`InputError` naming ``dt`` too."""
+
+
+#: the NumPy kinds of values the C structs take: signed and unsigned integers, floating point
+_REAL_KINDS = "iuf"
+
+
+def real_array(value, what: str) -> np.ndarray:
+    """``value`` as a float64 array, if it holds real numbers only; else an InputError naming ``what`` and the rule.
+
+    Complex, bool, object (e.g. None or an integer beyond float), string and date values are refused: NumPy would
+    drop an imaginary part with a warning, read True as 1.0, or fail later with a message that names nothing."""
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError) as exc:
+        raise InputError(f"{what}={excerpt(value)} is not an array of numbers ({exc}); rule: real numbers (int or "
+                         f"float)") from None
+    if arr.dtype.kind not in _REAL_KINDS:
+        raise InputError(f"{what}={excerpt(value)} holds {arr.dtype.name} values; rule: real numbers (int or float), "
+                         f"not complex, bool, object or text")
+    return arr.astype(np.float64)
+
+
+def real_dt(dt) -> float:
+    """``dt`` as a float, if it is a real number (int or float; not bool, complex, text, None, an array or an
+    integer beyond float); else an InputError naming ``dt`` and the rule.  Finite and > 0 is checked by the C."""
+    if not is_real_number(dt):
+        raise InputError(f"dt={excerpt(dt)} ({type(dt).__name__}) breaks the rule: a finite positive real number of "
+                         f"seconds (int or float)")
+    try:
+        v = float(dt)
+    except (OverflowError, TypeError, ValueError):
+        raise InputError(f"dt={excerpt(dt)} breaks the rule: a finite positive real number of seconds (it does not "
+                         f"fit a double)") from None
+    return v
+
+
+def _dt_ok(v: float, ctype) -> bool:
+    w = float(np.float32(v)) if ctype is ctypes.c_float else v
+    return math.isfinite(w) and w > 0
 
 
 # ----------------------------------------------------------------------------- structs
@@ -132,7 +178,7 @@ class Struct:
         except KeyError:
             raise AttributeError(f"{self._layout.kind} has no member {name!r} (members: "
                                  f"{', '.join(self.names)})") from None
-        v = np.asarray(value, dtype=float)
+        v = real_array(value, f"{self._layout.kind}.{name}")
         if v.size != n:
             raise InputError(f"{self._layout.kind}.{name}: {v.size} values given; rule: {n} (the manifest's layout)")
         self.array[off:off + n] = v.ravel()
@@ -312,22 +358,34 @@ class Controller:
         """``fxt_quav_step``: one control period of ``dt`` seconds; returns the command (the controller's own
         ``command`` struct, overwritten by the next step).  ``setpoint`` and ``meas`` are this controller's
         structs, mappings {member: value} or flat vectors in the manifest's member order.  A nonzero status
-        raises :class:`ControllerError` (the safe command is in its ``command`` and in ``self.command``)."""
+        raises :class:`ControllerError` (the safe command is in its ``command`` and in ``self.command``).
+
+        Values that are not real numbers (complex, bool, None, text, an integer beyond float) in ``setpoint``,
+        ``meas`` or ``dt`` raise :class:`InputError` naming the argument, before the C is called; a real ``dt``
+        that is not finite and positive in the controller's precision raises :class:`DtError` (both an
+        InputError and a ControllerError, with the safe command)."""
+        v = real_dt(dt)
         st = self._step(self._pp, self._ps, self._psp if setpoint is self._structs["setpoint"] else
                         self._ptr_of(setpoint, "setpoint"), self._pm if meas is self._structs["meas"] else
-                        self._ptr_of(meas, "meas"), dt, self._pc)
+                        self._ptr_of(meas, "meas"), v, self._pc)
         if st:
             self.status = Status(st)
+            if not _dt_ok(v, self._ctype):
+                e = self._error("fxt_quav_step", st)
+                raise DtError(f"dt={v!r} breaks the rule: a finite positive real number of seconds in "
+                              f"{self.precision}; {e}", e.status, e.command, e.rule, e.member)
             raise self._error("fxt_quav_step", st)
         self.status = Status.OK
         return self._structs["command"]
 
     def step_status(self, setpoint, meas, dt) -> Status:
         """As :meth:`step`, returning the :class:`Status` instead of raising (the command is ``self.command``:
-        the law's output on OK, the safe command otherwise)."""
+        the law's output on OK, the safe command otherwise; a real ``dt`` <= 0 gives ``Status.DT``).  Values that
+        are not real numbers raise :class:`InputError`, as in :meth:`step`."""
+        v = real_dt(dt)
         st = self._step(self._pp, self._ps, self._psp if setpoint is self._structs["setpoint"] else
                         self._ptr_of(setpoint, "setpoint"), self._pm if meas is self._structs["meas"] else
-                        self._ptr_of(meas, "meas"), dt, self._pc)
+                        self._ptr_of(meas, "meas"), v, self._pc)
         self.status = Status(st)
         return self.status
 
@@ -396,7 +454,7 @@ class Controller:
                                  f"rule: exactly the members {', '.join(n for n, _ in lay.fields)}")
             scratch.update(value)
         else:
-            v = np.asarray(value, dtype=float).ravel()
+            v = real_array(value, kind).ravel()
             if v.size != lay.size:
                 raise InputError(f"{kind}: {v.size} values given; rule: {lay.size} (members "
                                  f"{', '.join(n for n, _ in lay.fields)})")
