@@ -70,6 +70,7 @@ def excerpt(value, limit: int = 80) -> str:
         text = repr(value)
     except Exception:                       # noqa: BLE001 (a broken __repr__ must not hide the error)
         text = f"<{type(value).__name__}>"
+    text = " ".join(text.split())           # one line (a NumPy array's repr has newlines)
     if len(text) <= limit:
         return text
     n = f" of {len(value)} entries" if isinstance(value, (list, tuple, dict, str)) else ""

@@ -114,7 +114,8 @@ def real_dt(dt) -> float:
 
 
 def _dt_ok(v: float, ctype) -> bool:
-    w = float(np.float32(v)) if ctype is ctypes.c_float else v
+    with np.errstate(over="ignore", under="ignore"):
+        w = float(np.float32(v)) if ctype is ctypes.c_float else v
     return math.isfinite(w) and w > 0
 
 
