@@ -60,10 +60,18 @@ def test_variant_scenarios_change_only_the_controller(tmp_path):
         assert scn.geometric == (geo.geometric if v == "geometric" else None)
 
 
+def _sample(i):
+    return {"index": i, "group": "g", "rep": 0, "seed": 2 ** 62 + i, "position_error": 0.1 * i}
+
+
+KEY = "0" * 64
+EXPECTED = store.Expected(KEY, {i: _sample(i) for i in range(4)}, ("a", "b"), 3.0)
+
+
 def _row(v, i, status="ok", **kw):
-    r = {"variant": v, "index": i, "group": "g", "rep": 0, "seed": 2 ** 62 + i, "status": status,
+    r = {"variant": v, **_sample(i), "duration": 3.0, "status": status,
          "failure_reason": "" if status == "ok" else "worker died", "converged": status == "ok",
-         "diverged": False, "t_track_1cm": 0.5 + i, "position_error": 0.1 * i}
+         "diverged": False, "t_track_1cm": 0.5 + i}
     r.update(kw)
     return r
 
@@ -74,20 +82,21 @@ def test_parts_are_atomic_resumable_and_consolidated(tmp_path):
     parts.mkdir()
     for i in (2, 0, 1):
         for v in ("b", "a"):
-            store.write_part(parts, _row(v, i))
-    store.write_part(parts, _row("a", 3, status="failed"))
-    assert store.finished(parts) == {(v, i) for v in "ab" for i in range(3)}
+            store.write_part(parts, _row(v, i), KEY)
+    store.write_part(parts, _row("a", 3, status="failed"), KEY)
+    assert store.finished(parts, EXPECTED) == {(v, i) for v in "ab" for i in range(3)}
     # a damaged part (a crash of the machine) does not count; a leftover temporary file is removed
     (parts / store.part_name("b", 1)).write_text('{"variant": "b", "ind')
     (parts / (store.TMP_PREFIX + "x")).write_text("partial")
-    assert (("b", 1) in store.finished(parts, clean=False)) is False
+    assert (("b", 1) in store.finished(parts, EXPECTED, clean=False)) is False
     assert (parts / (store.TMP_PREFIX + "x")).exists()
-    store.finished(parts)
+    store.finished(parts, EXPECTED)
     assert not (parts / (store.TMP_PREFIX + "x")).exists()
     # a successful part replaces the failed one
-    store.write_part(parts, _row("a", 3))
+    store.write_part(parts, _row("a", 3), KEY)
     assert not (parts / store.part_name("a", 3, failed=True)).exists()
-    rows = store.read_parts(parts, ("a", "b"))
+    rows, rejected = store.read_parts(parts, EXPECTED)
+    assert rejected == [(store.part_name("b", 1), "is not complete JSON (damaged or truncated)")]
     assert [(r["variant"], r["index"]) for r in rows] == [("a", 0), ("b", 0), ("a", 1), ("a", 2), ("b", 2), ("a", 3)]
     tbl = store.table(rows)
     assert tbl.num_rows == 6 and tbl.column_names == [n for n, _ in store.COLUMNS]
@@ -111,6 +120,6 @@ def test_parts_are_atomic_resumable_and_consolidated(tmp_path):
 def test_parts_hold_json_only(tmp_path):
     parts = tmp_path / "parts"
     parts.mkdir()
-    store.write_part(parts, _row("a", 0, t_track_1cm=float("nan")))
+    store.write_part(parts, _row("a", 0, t_track_1cm=float("nan")), KEY)
     data = json.loads((parts / store.part_name("a", 0)).read_text())
-    assert data["t_track_1cm"] is None and set(data) == {n for n, _ in store.COLUMNS}
+    assert data["t_track_1cm"] is None and set(data) == {n for n, _ in store.COLUMNS} | {"_campaign", "_sha256"}
