@@ -34,7 +34,8 @@ from ..core import interrupt
 from . import flight as F
 from .resources import CONNECT_TIMEOUT_S, default_workers
 
-__all__ = ["CampaignSetup", "Cluster", "cluster", "run_flights", "ALLOWED_FAILURES", "default_workers"]
+__all__ = ["CampaignSetup", "Cluster", "cluster", "run_flights", "ALLOWED_FAILURES", "default_workers",
+           "probe_scheduler"]
 
 #: extra attempts of a flight whose worker died (LocalCluster)
 ALLOWED_FAILURES = 2
@@ -115,14 +116,18 @@ class Cluster:
                                    f"that calls run_campaign must do it under `if __name__ == \"__main__\":` (the "
                                    f"workers are spawned processes that import the script)") from None
             else:
-                try:
-                    self._client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
-                except Exception as exc:                # noqa: BLE001 (OSError, TimeoutError, ValueError, ...)
-                    from ..core.errors import InputError, excerpt
-                    first = (str(exc).strip().splitlines() or [""])[0]
-                    raise InputError(f"--scheduler {excerpt(self.scheduler)}: no Dask scheduler answered within "
-                                     f"{CONNECT_TIMEOUT_S} s ({type(exc).__name__}: {excerpt(first, 200)}); rule: "
-                                     f"the address of a running Dask scheduler, e.g. tcp://HOST:8786") from None
+                from ..core.errors import InputError, excerpt
+                why = probe_scheduler(self.scheduler, CONNECT_TIMEOUT_S)
+                if why is None:
+                    try:
+                        self._client = Client(self.scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
+                    except Exception as exc:            # noqa: BLE001 (OSError, TimeoutError, ValueError, ...)
+                        why = f"{type(exc).__name__}: {(str(exc).strip().splitlines() or [''])[0]}"
+                if why is not None:
+                    why = " ".join(why.split())[:200]
+                    raise InputError(f"--scheduler {excerpt(self.scheduler)}: no Dask scheduler answers there ({why}; "
+                                     f"waited at most {CONNECT_TIMEOUT_S} s); rule: the address of a running Dask "
+                                     f"scheduler, e.g. tcp://HOST:8786") from None
         return self._client
 
     def close(self):
@@ -148,6 +153,46 @@ class Cluster:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def probe_scheduler(address: str, timeout: float) -> str | None:
+    """None if a Dask scheduler answers at ``address`` within ``timeout`` seconds (connection, handshake and its
+    identity); else why not, in a few words.  A fresh event loop, closed at the end: nothing is left behind (a
+    Client that fails to connect would try to close itself later, for seconds, with a traceback)."""
+    import asyncio
+    import socket
+
+    from distributed.comm import connect
+    from distributed.comm.addressing import get_address_host_port
+
+    try:                                             # a refused connection is known at once (Dask would retry)
+        host, port = get_address_host_port(address)
+        socket.create_connection((host, port), timeout=timeout).close()
+    except (OSError, ValueError) as exc:
+        return f"{type(exc).__name__}: {exc.strerror if isinstance(exc, OSError) and exc.strerror else exc}"
+
+    async def ask():
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity"})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    async def within():
+        return await asyncio.wait_for(ask(), timeout)
+
+    try:
+        ident = asyncio.run(within())
+    except BaseException as exc:                     # noqa: BLE001 (anything a wrong peer makes the reader raise)
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        if isinstance(exc, (asyncio.TimeoutError, TimeoutError)):
+            return "timed out"
+        return f"{type(exc).__name__}: {(str(exc).strip().splitlines() or [''])[0]}"
+    if not isinstance(ident, dict) or ident.get("type") != "Scheduler":
+        return "the peer is not a Dask scheduler"
+    return None
 
 
 def cluster(scheduler: str | None, workers: int | None) -> Cluster:
