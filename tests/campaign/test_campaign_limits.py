@@ -140,7 +140,7 @@ PATHS = [("name",), ("scenario",), ("variants",), ("seed",), ("duration",), ("gr
          ("group", 0, "yaw_error_deg", "to"), ("group", 0, "yaw_error_deg", "distribution"), ("group", 0, "samples"),
          ("converged_below",), ("variant_sections",), ("extra_key",)]
 leaf = st.one_of(st.booleans(), st.integers(-2 ** 70, 2 ** 70), st.floats(), st.text(max_size=12),
-                 st.sampled_from(["paper", "random", "log", "uniform", "../x.toml", "/etc/passwd", ""]))
+                 st.sampled_from(["paper", "random", "log", "uniform", "../x.toml", "/etc/passwd", "", "x" * 2000]))
 value = st.recursive(leaf, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(
     st.sampled_from(["from", "to", "count", "values", "spacing", "distribution", "x"]), inner, max_size=3),
     max_leaves=8)
