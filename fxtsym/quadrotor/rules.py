@@ -40,8 +40,13 @@ What is checked (:func:`for_layout` picks the rules whose members a layout has):
   allocation rows are nonzero and orthogonal (adjacent rotors spin in opposite directions, '+' or
   'x' layout: the closed-form inverse of :mod:`.rotors` is exact only then).
 
-Not checked here: the ranges the loader also enforces on every number (positive parameters in
-[1e-9, 1e9], for the float C), which are about representability, not physics.
+* the ranges every number of a scenario must lie in (:data:`PARAM_RANGE`, [1e-9, 1e9] in magnitude, for the
+  float C and the simulator): each positive member in the range, each non-negative one 0 or in the range,
+  the rotors' yaw moments in the range in magnitude, the inertia's principal moments in the range (the
+  matrix J - 1e-9 I and 1e9 I - J positive semidefinite, by the coefficients of their characteristic
+  polynomials as for the triangle inequality); and each switch (:data:`FLAGS`) exactly 0 or 1.  So the
+  C check, the binding and the loader decide every value the same way: there is no number the loader
+  refuses and the C accepts (issue 23: ``mass = 5e-324``, a switch at 0.5).
 """
 from __future__ import annotations
 
@@ -50,9 +55,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Expr", "P", "K", "fabs", "Rule", "RULES", "WARNINGS", "for_layout", "first_broken", "values_of",
-           "INERTIA_TRIANGLE_TOLERANCE", "LAMBDA_17", "LAMBDA_22", "LAMBDA_PHI_MAX", "SYMMETRY_TOLERANCE",
-           "ORTHOGONALITY_TOLERANCE", "offsets"]
+__all__ = ["Expr", "P", "K", "fabs", "nonzero_or", "Rule", "RULES", "WARNINGS", "for_layout", "first_broken",
+           "values_of", "INERTIA_TRIANGLE_TOLERANCE", "LAMBDA_17", "LAMBDA_22", "LAMBDA_PHI_MAX", "SYMMETRY_TOLERANCE",
+           "ORTHOGONALITY_TOLERANCE", "offsets", "PARAM_RANGE", "POSITIVE", "NONNEGATIVE", "MAGNITUDE", "FLAGS"]
 
 TANH1 = math.tanh(1.0)
 #: (7)/(17): lambda >= (theta/2 + 1)/tanh(1) for some theta > 1, i.e. lambda > 1.5/tanh(1)
@@ -68,12 +73,28 @@ INERTIA_TRIANGLE_TOLERANCE = 0.02
 SYMMETRY_TOLERANCE = 1e-9
 #: |r_j . r_k| <= this * |r_j| |r_k| for two rows of the allocation matrix (checked squared)
 ORTHOGONALITY_TOLERANCE = 1e-6
+#: every positive parameter (masses, gains, rates, bounds) and each inertia eigenvalue, in magnitude (the
+#: loader's range of every number of a scenario, for the float C and the simulator)
+PARAM_RANGE = (1e-9, 1e9)
+#: members > 0 in a scenario: each entry in PARAM_RANGE
+POSITIVE = ("mass", "gravity", "lambda_x1", "lambda_s", "k_s1", "K_s", "beta_m", "beta_M", "lambda_beta",
+            "lambda_omega", "k_eps", "gamma", "K0", "diff_L", "diff_lambda0", "diff_lambda1", "position_boundary",
+            "error_margin", "s_cap", "max_tilt", "attitude_rate_margin", "attitude_s_margin", "rotor_thrust_max",
+            "k_x_per_mass", "k_v_per_mass", "k_R", "k_Omega")
+#: members >= 0 in a scenario: each entry 0 or in PARAM_RANGE
+NONNEGATIVE = ("omega_d_dot_cutoff", "error_linear", "thrust_headroom", "attitude_rate_linear", "attitude_s_linear",
+               "rotor_thrust_min", "rotor_k_f", "reference_derivative_cutoff")
+#: members of either sign: each entry in PARAM_RANGE in magnitude (rotor_yaw = spin c_tau_f)
+MAGNITUDE = ("rotor_yaw",)
+#: switches: each exactly 0 or 1 (the law reads them as > 0.5)
+FLAGS = ("diff_velocity_aided", "use_eq39", "thrust_norm", "desired_rates_model")
 
 
 # ----------------------------------------------------------------------------- expressions
 @dataclass(frozen=True)
 class Expr:
-    """An expression over parameter members: ("p", name, i), ("c", value), (op, a, b) for + - *, ("abs", a)."""
+    """An expression over parameter members: ("p", name, i), ("c", value), (op, a, b) for + - *, ("abs", a),
+    ("nz", a, b): a if a != 0, else b."""
 
     op: str
     args: tuple
@@ -128,6 +149,8 @@ class Expr:
         if op == "abs":
             return abs(a[0].value(vals, f32))
         x, y = a[0].value(vals, f32), a[1].value(vals, f32)
+        if op == "nz":
+            return x if x != 0 else y
         with np.errstate(all="ignore"):
             if op == "+":
                 return x + y
@@ -145,6 +168,9 @@ class Expr:
             return literal(a[0])
         if op == "abs":
             return f"{fabs_name}({a[0].c(offs, literal, fabs_name)})"
+        if op == "nz":
+            x, y = a[0].c(offs, literal, fabs_name), a[1].c(offs, literal, fabs_name)
+            return f"(({x} != {literal(0.0)}) ? {x} : {y})"
         return f"({a[0].c(offs, literal, fabs_name)} {op} {a[1].c(offs, literal, fabs_name)})"
 
     def text(self) -> str:
@@ -155,6 +181,8 @@ class Expr:
             return f"{a[0]:.12g}"
         if op == "abs":
             return f"|{a[0].text()}|"
+        if op == "nz":
+            return f"({a[0].text()} if {a[0].text()} != 0 else {a[1].text()})"
         return f"({a[0].text()} {op} {a[1].text()})"
 
 
@@ -173,6 +201,11 @@ def K(value) -> Expr:
 
 def fabs(x) -> Expr:
     return Expr("abs", (_e(x),))
+
+
+def nonzero_or(x, y) -> Expr:
+    """``x`` where it is not 0, else ``y`` (for "0 or in a range")."""
+    return Expr("nz", (_e(x), _e(y)))
 
 
 def _sum(terms):
@@ -347,8 +380,47 @@ def _rotor_rules() -> list:
     return out
 
 
+#: the largest size of a member the range rules cover (K_s, K0: 3; rotor_yaw: 4)
+_MAX_ENTRIES = {"K_s": 3, "K0": 3, "rotor_yaw": 4}
+
+
+def _range_rules() -> list:
+    """The loader's ranges on the parameters (module docstring), as rules: one definition for all three."""
+    lo, hi = PARAM_RANGE
+    rng = f"[{lo:g}, {hi:g}]"
+    out = []
+    for name in POSITIVE + NONNEGATIVE + MAGNITUDE:
+        for i in range(_MAX_ENTRIES.get(name, 1)):
+            tag = f"{name}_range" + (f"_{i}" if name in _MAX_ENTRIES else "")
+            x = P(name, i)
+            if name in NONNEGATIVE:
+                low, text = nonzero_or(x, lo) >= lo, f"{name} is 0 or in {rng}"
+            elif name in MAGNITUDE:
+                low, text, x = fabs(x) >= lo, f"|{name}| in {rng}", fabs(x)
+            else:
+                low, text = x >= lo, f"{name} in {rng}"
+            text += " (the range of every number of a scenario, for the float C)"
+            out += [Rule(f"{tag}_low", low, text, "range", name, i), Rule(f"{tag}_high", x <= hi, text, "range", name, i)]
+    for name in FLAGS:
+        f = P(name)
+        text = f"{name} is 0 or 1 (a switch)"
+        out += [Rule(f"{name}_switch_low", f * (f - 1) >= 0, text, "switch", name),
+                Rule(f"{name}_switch_high", f * (f - 1) <= 0, text, "switch", name)]
+    J = [[_J(i, j) for j in range(3)] for i in range(3)]
+    for tag, M in (("low", [[(J[i][j] - lo) if i == j else J[i][j] for j in range(3)] for i in range(3)]),
+                   ("high", [[(K(hi) - J[i][j]) if i == j else (K(0.0) - J[i][j]) for j in range(3)]
+                             for i in range(3)])):
+        e1 = M[0][0] + M[1][1] + M[2][2]
+        e2 = _sum([M[i][i] * M[j][j] - M[i][j] * M[j][i] for i, j in ((0, 1), (0, 2), (1, 2))])
+        text = f"the principal moments of the inertia lie in {rng} kg m^2 (M^-1 enters the simulator and the float C)"
+        out += [Rule(f"inertia_range_{tag}_e1", e1 >= 0, text, "range", "inertia", 8),
+                Rule(f"inertia_range_{tag}_e2", e2 >= 0, text, "range", "inertia", 8),
+                Rule(f"inertia_range_{tag}_e3", _det3(M) >= 0, text, "range", "inertia", 8)]
+    return out
+
+
 #: every rule, in the order they are checked (the first broken one is reported)
-RULES: tuple = tuple(_vehicle_rules() + _gain_rules() + _practical_rules() + _rotor_rules())
+RULES: tuple = tuple(_vehicle_rules() + _gain_rules() + _practical_rules() + _rotor_rules() + _range_rules())
 #: rules the loader only warns about (the C does not check them): the exact triangle inequality
 WARNINGS: tuple = tuple(_triangle_rules(0.0, "inertia_triangle_exact", ""))
 

@@ -54,8 +54,9 @@ __all__ = ["load", "from_dict", "default_path", "shipped"]
 
 #: the largest scenario file read
 MAX_FILE_BYTES = 1 << 20
-#: every positive parameter (masses, gains, rates, bounds) and each inertia eigenvalue
-PARAM_RANGE = (1e-9, 1e9)
+#: every positive parameter (masses, gains, rates, bounds) and each inertia eigenvalue (one definition, in the
+#: parameter rules, which apply it to the controller's parameters as the C does)
+PARAM_RANGE = R.PARAM_RANGE
 #: |initial p, v, omega| entries
 MAX_STATE = 1e6
 #: derivatives of each signal the pipeline takes (labels: the signal and its derivatives)
@@ -206,15 +207,6 @@ def _inertia(r: _Reader, sec):
         M = np.diag(diag)
     # symmetry, positive definiteness and the triangle inequality: the parameter rules (_check_rules)
     return tuple(tuple(float(x) for x in row) for row in M)
-
-
-def _inertia_range(r: _Reader, M):
-    """The principal moments in PARAM_RANGE (after the rules: M is symmetric positive definite)."""
-    ev = np.linalg.eigvalsh(np.array(M))
-    lo, hi = PARAM_RANGE
-    if not (ev.min() >= lo and ev.max() <= hi):
-        raise r.err("vehicle.inertia", f"principal moments {ev.tolist()} must lie in [{lo:g}, {hi:g}] kg m^2 (M^-1 "
-                                       f"enters the simulator and the float C)")
 
 
 def read_toml(file: Path, error=ScenarioError, what: str = "scenario") -> dict:
@@ -397,8 +389,7 @@ def _check_vehicle(r: _Reader, vehicle: Vehicle):
         rv = rotor_param_values(vehicle)
         vals.update(rv)
         fields += [(k, len(v)) for k, v in rv.items()]
-    _apply_rules(r, R.for_layout(fields), vals, "paper")
-    _inertia_range(r, vehicle.inertia)
+    _apply_rules(r, R.for_layout(fields), vals, "paper")     # with the range of the principal moments
 
 
 def _check_controller(r: _Reader, scn: Scenario, check_gains: bool):

@@ -44,7 +44,7 @@ extern "C" {
 #define FXT_SCENARIO "paper_section4"          /**< scenario the defaults of fxt_quav_params_default come from */
 #define FXT_SCENARIO_paper_section4 1
 #define FXT_LAW "derived"                    /**< position law built into fxt_quav_step */
-#define FXT_SOURCE_SHA256 "8ee21bb32d09113aa9832c65d3dbc34eab33d78db07cd95a63272090243cc76c" /**< sha256 of the fxtsym sources (see manifest.json) */
+#define FXT_SOURCE_SHA256 "09a4e975906913491eb4bbd0554ec81b4d37c2822001f4a58df86031979ade3c" /**< sha256 of the fxtsym sources (see manifest.json) */
 #define FXT_QUAV_CONTROL_RATE_HZ 1.0e+03F /**< the scenario's control rate; dt = 1/rate (s) */
 
 /* ------------------------------------------------------------------ status codes */
@@ -194,7 +194,7 @@ int fxt_quav_step(const fxt_quav_params *params, fxt_quav_state *state, const fx
 void fxt_quav_safe_command(const fxt_quav_params *params, fxt_quav_command *command);
 
 /* ------------------------------------------------------------------ parameter rules */
-#define FXT_QUAV_PARAM_RULES_N 31 /**< number of rules of fxt_quav_params_check (README.md, "Parameter rules") */
+#define FXT_QUAV_PARAM_RULES_N 81 /**< number of rules of fxt_quav_params_check (README.md, "Parameter rules") */
 
 /** Check params against the parameter rules (README.md, "Parameter rules": mass, inertia, the paper's
  *  gain conditions that do not depend on the disturbance, the rotor limits).  fxt_quav_reset and fxt_quav_step run the

@@ -216,6 +216,11 @@ def test_c_check_decides_as_the_rule_data(prec, ctl, ctl_float):
             p[rng.random(P0.size) < 0.05] *= -1
             if k % 7 == 0:
                 p[2:11] = rng.standard_normal(9) * 0.1
+            if k % 5:                                             # the switches 0 or 1 (R.FLAGS), mostly
+                for name in R.FLAGS:
+                    if name in c._layouts["params"].members:
+                        j = c._layouts["params"].members[name][0]
+                        p[j] = P0[j]
             if prec == "float":
                 p = p.astype(np.float32).astype(float)
             py = R.first_broken(rules, R.values_of(fields, p), prec)
