@@ -150,6 +150,12 @@ class Spec:
                             "dimensions": {d.name: d.as_dict() for d in g.dims}} for g in self.groups]}
 
 
+def _cut(key: str, n: int = 40) -> str:
+    """A key as written, cut to ``n`` characters (a key of 500 KB is quoted as its start)."""
+    key = " ".join(str(key).split())
+    return key if len(key) <= n else f"{key[:n]}... ({len(key)} characters)"
+
+
 def _scenario_path(file: Path, key: str, value) -> Path:
     """A shipped scenario's name, or a path relative to the spec's folder."""
     from ..scenarios import shipped
@@ -190,7 +196,7 @@ def _table(file, key, v, allowed):
         raise SpecError(file, key, f"must be a table, got {excerpt(v)}")
     extra = sorted(set(v) - set(allowed))
     if extra:
-        raise SpecError(file, f"{key}.{excerpt(extra[0], 40)}", f"unknown key (allowed: {', '.join(allowed)})")
+        raise SpecError(file, f"{key}.{_cut(extra[0])}", f"unknown key (allowed: {', '.join(allowed)})")
     return v
 
 
@@ -296,7 +302,7 @@ def load_spec(path) -> Spec:
     data = read_toml(file, SpecError, "campaign spec")
     extra = sorted(set(data) - set(_TOP))
     if extra:
-        raise SpecError(file, excerpt(extra[0], 40), f"unknown key (allowed: {', '.join(_TOP)})")
+        raise SpecError(file, _cut(extra[0]), f"unknown key (allowed: {', '.join(_TOP)})")
     for k in ("scenario", "variants", "seed", "group"):
         if k not in data:
             raise SpecError(file, k, "missing key")
