@@ -66,13 +66,14 @@ def _clean(v):
     return v
 
 
-def _canonical(obj) -> bytes:
-    return json.dumps(obj, sort_keys=True, allow_nan=False, separators=(",", ":")).encode()
+def _canonical(obj, allow_nan: bool = False) -> bytes:
+    return json.dumps(obj, sort_keys=True, allow_nan=allow_nan, separators=(",", ":")).encode()
 
 
 def campaign_key(identity) -> str:
-    """The sha256 of a campaign's identity (any JSON value: the spec's values, scenarios, controllers)."""
-    return hashlib.sha256(_canonical(json.loads(json.dumps(identity, default=str)))).hexdigest()
+    """The sha256 of a campaign's identity (any JSON value, NaN included: the spec's values, scenarios,
+    controllers)."""
+    return hashlib.sha256(_canonical(json.loads(json.dumps(identity, default=str)), allow_nan=True)).hexdigest()
 
 
 def row_sha256(row: dict) -> str:
