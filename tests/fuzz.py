@@ -1,4 +1,4 @@
-"""The Hypothesis settings of the adversarial tests (issue 23): few examples by default, more under CI.
+"""The Hypothesis settings of the adversarial tests: few examples by default, more under CI.
 
 ``FUZZ`` is derandomized and keeps no example database (the same examples on every run, nothing
 written into the working folder); CI (``CI=true``) draws four times as many."""

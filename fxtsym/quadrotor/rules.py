@@ -46,7 +46,7 @@ What is checked (:func:`for_layout` picks the rules whose members a layout has):
   matrix J - 1e-9 I and 1e9 I - J positive semidefinite, by the coefficients of their characteristic
   polynomials as for the triangle inequality); and each switch (:data:`FLAGS`) exactly 0 or 1.  So the
   C check, the binding and the loader decide every value the same way: there is no number the loader
-  refuses and the C accepts (issue 23: ``mass = 5e-324``, a switch at 0.5).
+  refuses and the C accepts (e.g. ``mass = 5e-324``, a switch at 0.5).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The campaign engine's limits (issue 23): a bad ``--scheduler`` is refused in one line within seconds and
+"""The campaign engine's limits: a bad ``--scheduler`` is refused in one line within seconds and
 before anything is written; ``--workers`` is bounded by the machine; the run history counts what an
 interrupted run flew; an error quotes a short excerpt of a huge bad value; and the spec reader is fuzzed
 (any spec: a Spec, or one SpecError line).

@@ -1,4 +1,4 @@
-"""Campaign parts carry their identity and integrity (issue 23), checked on resume, never trusted.
+"""Campaign parts carry their identity and integrity, checked on resume, never trusted.
 
 End to end, on a real LocalCluster with real (short) flights: part files copied in from a campaign with
 another seed, a part whose JSON is valid but whose numbers were edited, a part holding another sample's row

@@ -1,4 +1,4 @@
-"""The whole command line on a full disk (issue 23): every command's --out on a small tmpfs.
+"""The whole command line on a full disk: every command's --out on a small tmpfs.
 
 Each command runs (as a user would, in its own process) into a tmpfs with no free space, or a few KB, or
 somewhat more: it either finishes (exit 0) or stops with one line on stderr (exit 1 or 2, no traceback),

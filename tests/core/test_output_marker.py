@@ -1,4 +1,4 @@
-"""The output marker is data, not authority, and generate's folders are refused below them too (issue 23).
+"""The output marker is data, not authority, and generate's folders are refused below them too.
 
 A forged ``.fxtsym-output.json`` listing ``../victim.txt``, an absolute path, a user's own file or a
 link must make the command refuse in one line and delete nothing; any folder below a folder

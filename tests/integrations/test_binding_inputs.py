@@ -1,4 +1,4 @@
-"""The binding refuses what is not a real number (issue 23): complex, bool, object and text values in
+"""The binding refuses what is not a real number: complex, bool, object and text values in
 ``setpoint``, ``meas``, a struct member or ``dt``, and any ``dt`` that is not a finite positive real, with an
 InputError naming the argument and the rule -- never a ComplexWarning and status OK, never True read as 1.0,
 never a ctypes ArgumentError.  The reference for what must be refused is the type of the value given (Python's

@@ -1,4 +1,4 @@
-"""One rule set (issue 23): the C check ``fxt_quav_params_check``, the binding's step and the scenario loader
+"""One rule set: the C check ``fxt_quav_params_check``, the binding's step and the scenario loader
 decide every parameter value identically, at every rule's boundary.
 
 For each parameter member that a scenario key gives one to one, values are drawn across each of its rules'
@@ -179,7 +179,7 @@ def test_switches_are_exactly_0_or_1_in_the_c(deciders, name):
 
 
 def test_the_c_refuses_a_mass_the_loader_refuses(deciders):
-    """The first outside test's case: mass = 5e-324 (accepted by the C, refused by the loader, on main)."""
+    """mass = 5e-324: the loader refuses it (below 1e-9), so the C check and the step refuse it too."""
     ctl, data = deciders["paper_vehicle_practical"]
     assert _decide(ctl, data, "mass", 0, 5e-324) == (False, False, False)
 
