@@ -280,8 +280,13 @@ class OutputFolder:
         return Path(tmp)
 
     def subfolder(self, name: str) -> Path:
-        """Register a subfolder (written by another command, e.g. a stage of ``fxtsym run``)."""
-        return self._claim(name)
+        """Register a subfolder (written by another command, e.g. a stage of ``fxtsym run``).  An existing entry of
+        that name must be a real folder: a symbolic link could lead the writes out of the folder."""
+        p = self._claim(name)
+        if p.is_symlink() or (p.exists() and not p.is_dir()):
+            raise InputError(f"--out {str(self.path)!r} holds {name!r}, which is a symbolic link or not a folder; "
+                             f"rule: the subfolders fxtsym {self.command} writes are real folders inside --out")
+        return p
 
     def finish(self):
         """Remove the files a previous run of this command listed and this run did not write."""

@@ -113,6 +113,17 @@ def real_dt(dt) -> float:
     return v
 
 
+def _positive_finite(value) -> bool:
+    """True for a real number (not bool, text, None) that is finite and > 0."""
+    if not is_real_number(value):
+        return False
+    try:
+        v = float(value)
+    except (OverflowError, TypeError, ValueError):
+        return False
+    return math.isfinite(v) and v > 0
+
+
 def _dt_ok(v: float, ctype) -> bool:
     with np.errstate(over="ignore", under="ignore"):
         w = float(np.float32(v)) if ctype is ctypes.c_float else v
@@ -326,6 +337,9 @@ class Controller:
         self.status = Status.OK
         self.rules = list(self.manifest.get("param_rules", []))
         rate = self.manifest.get("control_rate_hz")
+        if rate is not None and not _positive_finite(rate):
+            raise InputError(f"{art.folder / 'manifest.json'}: control_rate_hz = {excerpt(rate)}; rule: a finite "
+                             f"positive number of Hz (regenerate with fxtsym generate)")
         self.dt = 1.0 / float(rate) if rate else None
         # the defaults: the manifest's, which must be those the C was generated with
         for name, vals in self.manifest.get("default_params", {}).items():

@@ -81,6 +81,7 @@ def test_workers_beyond_the_machine_are_refused_naming_the_limit(tmp_path, spec)
     assert 1 <= limit <= 2 * (os.cpu_count() or 1)
 
 
+@pytest.mark.dask
 def test_an_interrupted_run_records_what_it_flew(tmp_path, spec):
     require_tool("gcc", "gcc")
     require_campaign_extra()

@@ -69,7 +69,10 @@ def _same_rows(a, b):
     return [{k: r.get(k) for k in keys} for r in a] == [{k: r.get(k) for k in keys} for r in b]
 
 
+@pytest.mark.dask
+@pytest.mark.slow
 def test_parts_of_a_campaign_with_another_seed_are_flown_again(two, tmp_path):
+    """Slow with the other three (about 40 s together): two real campaigns and four resumes on a LocalCluster."""
     def copy_in(out):
         for p in (two[1]["out"] / "parts").iterdir():
             shutil.copy(p, out / "parts" / p.name)
@@ -79,6 +82,8 @@ def test_parts_of_a_campaign_with_another_seed_are_flown_again(two, tmp_path):
     assert all("another campaign" in r["reason"] for r in s["rejected_parts"])
 
 
+@pytest.mark.dask
+@pytest.mark.slow
 def test_an_edited_part_is_flown_again(two, tmp_path):
     def edit(out):
         p = out / "parts" / store.part_name("paper", 1)
@@ -90,6 +95,8 @@ def test_an_edited_part_is_flown_again(two, tmp_path):
     assert s["flown_this_run"] == 1 and "edited" in s["rejected_parts"][0]["reason"]
 
 
+@pytest.mark.dask
+@pytest.mark.slow
 def test_another_samples_row_relabelled_is_flown_again(two, tmp_path):
     def relabel(out):
         src = json.loads((out / "parts" / store.part_name("paper", 0)).read_text())
@@ -101,6 +108,8 @@ def test_another_samples_row_relabelled_is_flown_again(two, tmp_path):
     assert s["flown_this_run"] == 1 and "the spec gives" in s["rejected_parts"][0]["reason"]
 
 
+@pytest.mark.dask
+@pytest.mark.slow
 def test_a_truncated_campaign_json_is_reported_not_trusted(two, tmp_path):
     def truncate(out):
         p = out / "campaign.json"

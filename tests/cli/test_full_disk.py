@@ -84,7 +84,8 @@ def _check_tree(root: Path):
 
 #: (command, free bytes): no space, a few KB (the marker and small files fit), and for the commands that write
 #: more than 400 KB (generate's tree, simulate's trajectory) a level where part of it fits
-CASES = [(c, f) for c in COMMANDS for f in (0, 48 << 10)] + [("generate", 400 << 10), ("simulate", 400 << 10)]
+CASES = [pytest.param(c, f, marks=[pytest.mark.dask] if c == "campaign" else [])
+         for c in COMMANDS for f in (0, 48 << 10)] + [("generate", 400 << 10), ("simulate", 400 << 10)]
 
 
 @pytest.mark.slow

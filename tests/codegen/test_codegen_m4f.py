@@ -18,6 +18,8 @@ from test_codegen_common import (ROOT, STEP_FLOAT_RTOL, float_close, gen_dir, ho
 from fxtsym.codegen import build as B
 from fxtsym.core.numeric import scalar_function
 
+pytestmark = pytest.mark.qemu            # every test here builds for or runs on the emulated Cortex-M4F (the `make test-fast` tier leaves it out)
+
 
 @pytest.fixture(scope="module")
 def m4f_elf(gen_dir, tmp_path_factory):  # noqa: F811
@@ -128,7 +130,7 @@ def test_bench_script_runs(gen_dir, tmp_path):  # noqa: F811
         b = fig["baseline"]
         assert b["m4f_instructions"] > 1000 and b["host_float_ns"] > 0 and b["calls"]["expf"] >= 1
     assert "ns" in res.stdout and ("all targets met" in res.stdout or "MISSED" in res.stdout)
-    # issue 9: the practical variant's step + mixer, and the geometric baseline's, measured beside it
+    # the practical variant's step + mixer, and the geometric baseline's, measured beside it
     var = fig["variants"]
     for name in ("practical", "geometric"):
         assert var[name]["m4f_instructions"] > 1000 and 0 < var[name]["m4f_stack_bytes"] < 8192, name

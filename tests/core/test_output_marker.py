@@ -222,3 +222,19 @@ def test_the_cli_refuses_below_the_repositorys_generated(tmp_path, capsys, cmd):
         assert main(cmd + ["--out", str(out), "--force"]) == 2
         _one_line(capsys, "only `fxtsym generate` writes there or below")
     assert _tree(gen) == before
+
+
+def test_a_subfolder_that_is_a_link_is_refused(tmp_path):
+    """A command's subfolder (run's stages, a campaign's parts/) that is a link would lead the writes out."""
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = tmp_path / "out"
+    f = OutputFolder(out, "campaign")
+    f.subfolder("parts").mkdir()
+    f.finish()
+    os.rmdir(out / "parts")
+    (out / "parts").symlink_to(elsewhere)
+    g = OutputFolder(out, "campaign")
+    with pytest.raises(InputError, match="symbolic link"):
+        g.subfolder("parts")
+    assert list(elsewhere.iterdir()) == []

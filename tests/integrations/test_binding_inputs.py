@@ -139,3 +139,20 @@ def test_fuzz_step_arguments(ctl, dt, value, where):
     ctl.reset()
     want = ctl.step_status(ctl.setpoint, mf, float(dt))
     assert st_ is want
+
+
+@pytest.mark.parametrize("rate", ["fast", None, -1, 0, float("nan"), True, [1000], 10 ** 400])
+def test_a_malformed_control_rate_in_the_manifest_names_the_file_and_key(tmp_path, rate):
+    require_tool("gcc", "gcc")
+    import json
+    import shutil
+    gen = tmp_path / "generated"
+    shutil.copytree(GEN, gen)
+    man = json.loads((gen / "manifest.json").read_text())
+    man["control_rate_hz"] = rate
+    (gen / "manifest.json").write_text(json.dumps(man))
+    if rate is None:                                     # absent: no default period, not an error
+        assert load(gen).dt is None
+        return
+    with pytest.raises(InputError, match=r"manifest\.json: control_rate_hz = .*rule: a finite positive number"):
+        load(gen)
