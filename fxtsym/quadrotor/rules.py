@@ -423,6 +423,22 @@ def _rotor_rules(n: int) -> list:
 _ENTRIES = {"K_s": 3, "K0": 3}
 
 
+def _implied(name: str, i: int, bound: float, op: str) -> bool:
+    """True if a rule of the vehicle, the gains or the practical limits already bounds entry i of ``name`` by a
+    constant at least as tight (e.g. lambda_x1 > 1.97 implies lambda_x1 >= 1e-9): the range rule is left out
+    (the decision is the same; the C is smaller)."""
+    for r in _vehicle_rules() + _gain_rules() + _practical_rules():
+        lhs, rop, rhs = r.test
+        if not (lhs.op == "p" and lhs.args == (name, i) and rhs.op == "c"):
+            continue
+        c = rhs.args[0]
+        if op == ">=" and rop in (">", ">=") and c >= bound:
+            return True
+        if op == "<=" and rop in ("<", "<=") and c <= bound:
+            return True
+    return False
+
+
 def _range_rules(names=POSITIVE + NONNEGATIVE, entries=None) -> list:
     """The loader's ranges on the parameters (module docstring), as rules: one definition for all three; the
     switches and the inertia's principal moments with them when ``names`` is the default."""
@@ -441,7 +457,10 @@ def _range_rules(names=POSITIVE + NONNEGATIVE, entries=None) -> list:
             else:
                 low, text = x >= lo, f"{name} in {rng}"
             text += " (the range of every number of a scenario, for the float C)"
-            out += [Rule(f"{tag}_low", low, text, "range", name, i), Rule(f"{tag}_high", x <= hi, text, "range", name, i)]
+            if not _implied(name, i, lo, ">="):
+                out.append(Rule(f"{tag}_low", low, text, "range", name, i))
+            if not _implied(name, i, hi, "<="):
+                out.append(Rule(f"{tag}_high", x <= hi, text, "range", name, i))
     if names != POSITIVE + NONNEGATIVE:
         return out
     for name in FLAGS:

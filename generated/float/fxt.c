@@ -2305,195 +2305,179 @@ static int fxt__params_rule(const fxt_quav_params *params)
     if (!(params->gravity <= 1.0e+09F)) {
         return 34;
     }
-    /* 35: lambda_x1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->lambda_x1 >= 1.0e-09F)) {
+    /* 35: lambda_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->lambda_s <= 1.0e+09F)) {
         return 35;
     }
-    /* 36: lambda_x1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->lambda_x1 <= 1.0e+09F)) {
+    /* 36: k_s1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->k_s1 >= 1.0e-09F)) {
         return 36;
     }
-    /* 37: lambda_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->lambda_s >= 1.0e-09F)) {
+    /* 37: k_s1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->k_s1 <= 1.0e+09F)) {
         return 37;
     }
-    /* 38: lambda_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->lambda_s <= 1.0e+09F)) {
+    /* 38: K_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->K_s[0] >= 1.0e-09F)) {
         return 38;
     }
-    /* 39: k_s1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->k_s1 >= 1.0e-09F)) {
+    /* 39: K_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->K_s[0] <= 1.0e+09F)) {
         return 39;
     }
-    /* 40: k_s1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->k_s1 <= 1.0e+09F)) {
+    /* 40: K_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->K_s[1] >= 1.0e-09F)) {
         return 40;
     }
     /* 41: K_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K_s[0] >= 1.0e-09F)) {
+    if (!(params->K_s[1] <= 1.0e+09F)) {
         return 41;
     }
     /* 42: K_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K_s[0] <= 1.0e+09F)) {
+    if (!(params->K_s[2] >= 1.0e-09F)) {
         return 42;
     }
     /* 43: K_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K_s[1] >= 1.0e-09F)) {
+    if (!(params->K_s[2] <= 1.0e+09F)) {
         return 43;
     }
-    /* 44: K_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K_s[1] <= 1.0e+09F)) {
+    /* 44: beta_m in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->beta_m >= 1.0e-09F)) {
         return 44;
     }
-    /* 45: K_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K_s[2] >= 1.0e-09F)) {
+    /* 45: beta_m in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->beta_m <= 1.0e+09F)) {
         return 45;
     }
-    /* 46: K_s in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K_s[2] <= 1.0e+09F)) {
+    /* 46: beta_M in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->beta_M >= 1.0e-09F)) {
         return 46;
     }
-    /* 47: beta_m in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->beta_m >= 1.0e-09F)) {
+    /* 47: beta_M in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->beta_M <= 1.0e+09F)) {
         return 47;
     }
-    /* 48: beta_m in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->beta_m <= 1.0e+09F)) {
+    /* 48: lambda_beta in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->lambda_beta >= 1.0e-09F)) {
         return 48;
     }
-    /* 49: beta_M in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->beta_M >= 1.0e-09F)) {
+    /* 49: lambda_beta in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->lambda_beta <= 1.0e+09F)) {
         return 49;
     }
-    /* 50: beta_M in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->beta_M <= 1.0e+09F)) {
+    /* 50: lambda_omega in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->lambda_omega <= 1.0e+09F)) {
         return 50;
     }
-    /* 51: lambda_beta in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->lambda_beta >= 1.0e-09F)) {
+    /* 51: k_eps in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->k_eps >= 1.0e-09F)) {
         return 51;
     }
-    /* 52: lambda_beta in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->lambda_beta <= 1.0e+09F)) {
+    /* 52: k_eps in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->k_eps <= 1.0e+09F)) {
         return 52;
     }
-    /* 53: lambda_omega in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->lambda_omega >= 1.0e-09F)) {
+    /* 53: gamma in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->gamma >= 1.0e-09F)) {
         return 53;
     }
-    /* 54: lambda_omega in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->lambda_omega <= 1.0e+09F)) {
+    /* 54: gamma in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->gamma <= 1.0e+09F)) {
         return 54;
     }
-    /* 55: k_eps in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->k_eps >= 1.0e-09F)) {
+    /* 55: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->K0[0] >= 1.0e-09F)) {
         return 55;
     }
-    /* 56: k_eps in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->k_eps <= 1.0e+09F)) {
+    /* 56: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->K0[0] <= 1.0e+09F)) {
         return 56;
     }
-    /* 57: gamma in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->gamma >= 1.0e-09F)) {
+    /* 57: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->K0[1] >= 1.0e-09F)) {
         return 57;
     }
-    /* 58: gamma in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->gamma <= 1.0e+09F)) {
+    /* 58: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->K0[1] <= 1.0e+09F)) {
         return 58;
     }
     /* 59: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K0[0] >= 1.0e-09F)) {
+    if (!(params->K0[2] >= 1.0e-09F)) {
         return 59;
     }
     /* 60: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K0[0] <= 1.0e+09F)) {
+    if (!(params->K0[2] <= 1.0e+09F)) {
         return 60;
     }
-    /* 61: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K0[1] >= 1.0e-09F)) {
+    /* 61: diff_L in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->diff_L >= 1.0e-09F)) {
         return 61;
     }
-    /* 62: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K0[1] <= 1.0e+09F)) {
+    /* 62: diff_L in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->diff_L <= 1.0e+09F)) {
         return 62;
     }
-    /* 63: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K0[2] >= 1.0e-09F)) {
+    /* 63: diff_lambda0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->diff_lambda0 >= 1.0e-09F)) {
         return 63;
     }
-    /* 64: K0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->K0[2] <= 1.0e+09F)) {
+    /* 64: diff_lambda0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->diff_lambda0 <= 1.0e+09F)) {
         return 64;
     }
-    /* 65: diff_L in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->diff_L >= 1.0e-09F)) {
+    /* 65: diff_lambda1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->diff_lambda1 >= 1.0e-09F)) {
         return 65;
     }
-    /* 66: diff_L in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->diff_L <= 1.0e+09F)) {
+    /* 66: diff_lambda1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->diff_lambda1 <= 1.0e+09F)) {
         return 66;
     }
-    /* 67: diff_lambda0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->diff_lambda0 >= 1.0e-09F)) {
+    /* 67: omega_d_dot_cutoff is 0 or in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(((params->omega_d_dot_cutoff != 0.0e+00F) ? params->omega_d_dot_cutoff : 1.0e-09F) >= 1.0e-09F)) {
         return 67;
     }
-    /* 68: diff_lambda0 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->diff_lambda0 <= 1.0e+09F)) {
+    /* 68: omega_d_dot_cutoff is 0 or in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
+    if (!(params->omega_d_dot_cutoff <= 1.0e+09F)) {
         return 68;
     }
-    /* 69: diff_lambda1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->diff_lambda1 >= 1.0e-09F)) {
+    /* 69: diff_velocity_aided is 0 or 1 (a switch) [switch] */
+    if (!((params->diff_velocity_aided * (params->diff_velocity_aided - 1.0e+00F)) >= 0.0e+00F)) {
         return 69;
     }
-    /* 70: diff_lambda1 in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->diff_lambda1 <= 1.0e+09F)) {
+    /* 70: diff_velocity_aided is 0 or 1 (a switch) [switch] */
+    if (!((params->diff_velocity_aided * (params->diff_velocity_aided - 1.0e+00F)) <= 0.0e+00F)) {
         return 70;
     }
-    /* 71: omega_d_dot_cutoff is 0 or in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(((params->omega_d_dot_cutoff != 0.0e+00F) ? params->omega_d_dot_cutoff : 1.0e-09F) >= 1.0e-09F)) {
+    /* 71: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
+    if (!((((params->inertia[0] - 1.0e-09F) + (params->inertia[4] - 1.0e-09F)) + (params->inertia[8] - 1.0e-09F)) >= 0.0e+00F)) {
         return 71;
     }
-    /* 72: omega_d_dot_cutoff is 0 or in [1e-09, 1e+09] (the range of every number of a scenario, for the float C) [range] */
-    if (!(params->omega_d_dot_cutoff <= 1.0e+09F)) {
+    /* 72: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
+    if (!((((((params->inertia[0] - 1.0e-09F) * (params->inertia[4] - 1.0e-09F)) - (params->inertia[1] * params->inertia[3])) + (((params->inertia[0] - 1.0e-09F) * (params->inertia[8] - 1.0e-09F)) - (params->inertia[2] * params->inertia[6]))) + (((params->inertia[4] - 1.0e-09F) * (params->inertia[8] - 1.0e-09F)) - (params->inertia[5] * params->inertia[7]))) >= 0.0e+00F)) {
         return 72;
     }
-    /* 73: diff_velocity_aided is 0 or 1 (a switch) [switch] */
-    if (!((params->diff_velocity_aided * (params->diff_velocity_aided - 1.0e+00F)) >= 0.0e+00F)) {
+    /* 73: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
+    if (!(((((params->inertia[0] - 1.0e-09F) * (((params->inertia[4] - 1.0e-09F) * (params->inertia[8] - 1.0e-09F)) - (params->inertia[5] * params->inertia[7]))) - (params->inertia[1] * ((params->inertia[3] * (params->inertia[8] - 1.0e-09F)) - (params->inertia[5] * params->inertia[6])))) + (params->inertia[2] * ((params->inertia[3] * params->inertia[7]) - ((params->inertia[4] - 1.0e-09F) * params->inertia[6])))) >= 0.0e+00F)) {
         return 73;
     }
-    /* 74: diff_velocity_aided is 0 or 1 (a switch) [switch] */
-    if (!((params->diff_velocity_aided * (params->diff_velocity_aided - 1.0e+00F)) <= 0.0e+00F)) {
+    /* 74: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
+    if (!((((1.0e+09F - params->inertia[0]) + (1.0e+09F - params->inertia[4])) + (1.0e+09F - params->inertia[8])) >= 0.0e+00F)) {
         return 74;
     }
     /* 75: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
-    if (!((((params->inertia[0] - 1.0e-09F) + (params->inertia[4] - 1.0e-09F)) + (params->inertia[8] - 1.0e-09F)) >= 0.0e+00F)) {
+    if (!((((((1.0e+09F - params->inertia[0]) * (1.0e+09F - params->inertia[4])) - ((0.0e+00F - params->inertia[1]) * (0.0e+00F - params->inertia[3]))) + (((1.0e+09F - params->inertia[0]) * (1.0e+09F - params->inertia[8])) - ((0.0e+00F - params->inertia[2]) * (0.0e+00F - params->inertia[6])))) + (((1.0e+09F - params->inertia[4]) * (1.0e+09F - params->inertia[8])) - ((0.0e+00F - params->inertia[5]) * (0.0e+00F - params->inertia[7])))) >= 0.0e+00F)) {
         return 75;
     }
     /* 76: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
-    if (!((((((params->inertia[0] - 1.0e-09F) * (params->inertia[4] - 1.0e-09F)) - (params->inertia[1] * params->inertia[3])) + (((params->inertia[0] - 1.0e-09F) * (params->inertia[8] - 1.0e-09F)) - (params->inertia[2] * params->inertia[6]))) + (((params->inertia[4] - 1.0e-09F) * (params->inertia[8] - 1.0e-09F)) - (params->inertia[5] * params->inertia[7]))) >= 0.0e+00F)) {
-        return 76;
-    }
-    /* 77: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
-    if (!(((((params->inertia[0] - 1.0e-09F) * (((params->inertia[4] - 1.0e-09F) * (params->inertia[8] - 1.0e-09F)) - (params->inertia[5] * params->inertia[7]))) - (params->inertia[1] * ((params->inertia[3] * (params->inertia[8] - 1.0e-09F)) - (params->inertia[5] * params->inertia[6])))) + (params->inertia[2] * ((params->inertia[3] * params->inertia[7]) - ((params->inertia[4] - 1.0e-09F) * params->inertia[6])))) >= 0.0e+00F)) {
-        return 77;
-    }
-    /* 78: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
-    if (!((((1.0e+09F - params->inertia[0]) + (1.0e+09F - params->inertia[4])) + (1.0e+09F - params->inertia[8])) >= 0.0e+00F)) {
-        return 78;
-    }
-    /* 79: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
-    if (!((((((1.0e+09F - params->inertia[0]) * (1.0e+09F - params->inertia[4])) - ((0.0e+00F - params->inertia[1]) * (0.0e+00F - params->inertia[3]))) + (((1.0e+09F - params->inertia[0]) * (1.0e+09F - params->inertia[8])) - ((0.0e+00F - params->inertia[2]) * (0.0e+00F - params->inertia[6])))) + (((1.0e+09F - params->inertia[4]) * (1.0e+09F - params->inertia[8])) - ((0.0e+00F - params->inertia[5]) * (0.0e+00F - params->inertia[7])))) >= 0.0e+00F)) {
-        return 79;
-    }
-    /* 80: the principal moments of the inertia lie in [1e-09, 1e+09] kg m^2 (M^-1 enters the simulator and the float C) [range] */
     if (!(((((1.0e+09F - params->inertia[0]) * (((1.0e+09F - params->inertia[4]) * (1.0e+09F - params->inertia[8])) - ((0.0e+00F - params->inertia[5]) * (0.0e+00F - params->inertia[7])))) - ((0.0e+00F - params->inertia[1]) * (((0.0e+00F - params->inertia[3]) * (1.0e+09F - params->inertia[8])) - ((0.0e+00F - params->inertia[5]) * (0.0e+00F - params->inertia[6]))))) + ((0.0e+00F - params->inertia[2]) * (((0.0e+00F - params->inertia[3]) * (0.0e+00F - params->inertia[7])) - ((1.0e+09F - params->inertia[4]) * (0.0e+00F - params->inertia[6]))))) >= 0.0e+00F)) {
-        return 80;
+        return 76;
     }
     return -1;
 }
 
 /* the index (in the packed parameter vector) of the member each rule names */
-static const int fxt__params_rule_member[FXT__ATLEAST1(81)] = {0, 1, 3, 4, 7, 2, 6, 10, 10, 10, 10, 11, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 30, 0, 0, 1, 1, 11, 11, 12, 12, 13, 13, 14, 14, 15, 15, 16, 16, 17, 17, 18, 18, 19, 19, 20, 20, 21, 21, 22, 22, 23, 23, 24, 24, 25, 25, 26, 26, 27, 27, 28, 28, 30, 30, 29, 29, 10, 10, 10, 10, 10, 10};
+static const int fxt__params_rule_member[FXT__ATLEAST1(77)] = {0, 1, 3, 4, 7, 2, 6, 10, 10, 10, 10, 11, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 30, 0, 0, 1, 1, 12, 13, 13, 14, 14, 15, 15, 16, 16, 17, 17, 18, 18, 19, 19, 20, 21, 21, 22, 22, 23, 23, 24, 24, 25, 25, 26, 26, 27, 27, 28, 28, 30, 30, 29, 29, 10, 10, 10, 10, 10, 10};
 
 /* fxt_quav_params has no padding: member k (fxt_quav_params_pack order) is the k-th fxt_real of its bytes */
 typedef char fxt__check_params_layout[sizeof(fxt_quav_params) == FXT_QUAV_PARAMS_N * sizeof(fxt_real) ? 1 : -1];

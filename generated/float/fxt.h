@@ -44,7 +44,7 @@ extern "C" {
 #define FXT_SCENARIO "paper_section4"          /**< scenario the defaults of fxt_quav_params_default come from */
 #define FXT_SCENARIO_paper_section4 1
 #define FXT_LAW "derived"                    /**< position law built into fxt_quav_step */
-#define FXT_SOURCE_SHA256 "d470692f7356b1fb12950b713dadacae22dd0504d0852a37b34f04afbcc590d1" /**< sha256 of the fxtsym sources (see manifest.json) */
+#define FXT_SOURCE_SHA256 "9a954d83c429c13be8bb9f78b372a4d70ae3bb7c954640cfba8d4796424267df" /**< sha256 of the fxtsym sources (see manifest.json) */
 #define FXT_QUAV_CONTROL_RATE_HZ 1.0e+03F /**< the scenario's control rate; dt = 1/rate (s) */
 
 /* ------------------------------------------------------------------ status codes */
@@ -194,7 +194,7 @@ int fxt_quav_step(const fxt_quav_params *params, fxt_quav_state *state, const fx
 void fxt_quav_safe_command(const fxt_quav_params *params, fxt_quav_command *command);
 
 /* ------------------------------------------------------------------ parameter rules */
-#define FXT_QUAV_PARAM_RULES_N 81 /**< number of rules of fxt_quav_params_check (README.md, "Parameter rules") */
+#define FXT_QUAV_PARAM_RULES_N 77 /**< number of rules of fxt_quav_params_check (README.md, "Parameter rules") */
 
 /** Check params against the parameter rules (README.md, "Parameter rules": mass, inertia, the paper's
  *  gain conditions that do not depend on the disturbance, the rotor limits).  fxt_quav_reset and fxt_quav_step run the
