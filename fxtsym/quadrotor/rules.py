@@ -48,8 +48,13 @@ What is checked (:func:`for_layout` picks the rules whose members a layout has):
   and 'x' layouts with alternating spins); each rotor's hover thrust m g B_i0 inside (f_min, f_max)
   (n f_max > m g > n f_min for the symmetric layouts; it implies B_i0 > 0).
 
-Not checked here: the ranges the loader also enforces on every number (positive parameters in
-[1e-9, 1e9], for the float C), which are about representability, not physics.
+* the ranges every number of a scenario must lie in (:data:`PARAM_RANGE`, [1e-9, 1e9] in magnitude, for the
+  float C and the simulator): each positive member in the range, each non-negative one 0 or in the range,
+  the rotors' yaw moments in the range in magnitude, the inertia's principal moments in the range (the
+  matrix J - 1e-9 I and 1e9 I - J positive semidefinite, by the coefficients of their characteristic
+  polynomials as for the triangle inequality); and each switch (:data:`FLAGS`) exactly 0 or 1.  So the
+  C check, the binding and the loader decide every value the same way: there is no number the loader
+  refuses and the C accepts (e.g. ``mass = 5e-324``, a switch at 0.5).
 """
 from __future__ import annotations
 
@@ -58,9 +63,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Expr", "P", "K", "fabs", "Rule", "RULES", "WARNINGS", "for_layout", "first_broken", "values_of",
-           "INERTIA_TRIANGLE_TOLERANCE", "LAMBDA_17", "LAMBDA_22", "LAMBDA_PHI_MAX", "SYMMETRY_TOLERANCE",
-           "PINV_TOLERANCE", "GEOMETRY_MAX_CONDITION", "offsets", "rotor_rules"]
+__all__ = ["Expr", "P", "K", "fabs", "nonzero_or", "Rule", "RULES", "WARNINGS", "for_layout", "first_broken",
+           "values_of", "INERTIA_TRIANGLE_TOLERANCE", "LAMBDA_17", "LAMBDA_22", "LAMBDA_PHI_MAX", "SYMMETRY_TOLERANCE",
+           "PINV_TOLERANCE", "GEOMETRY_MAX_CONDITION", "offsets", "rotor_rules", "PARAM_RANGE", "POSITIVE",
+           "NONNEGATIVE", "MAGNITUDE", "FLAGS"]
 
 TANH1 = math.tanh(1.0)
 #: (7)/(17): lambda >= (theta/2 + 1)/tanh(1) for some theta > 1, i.e. lambda > 1.5/tanh(1)
@@ -79,12 +85,28 @@ SYMMETRY_TOLERANCE = 1e-9
 PINV_TOLERANCE = 1e-5
 #: the largest condition sqrt(sum_j |a_j|^2 |b_j|^2 / 4) of the allocation (1: orthogonal rows)
 GEOMETRY_MAX_CONDITION = 10.0
+#: every positive parameter (masses, gains, rates, bounds) and each inertia eigenvalue, in magnitude (the
+#: loader's range of every number of a scenario, for the float C and the simulator)
+PARAM_RANGE = (1e-9, 1e9)
+#: members > 0 in a scenario: each entry in PARAM_RANGE
+POSITIVE = ("mass", "gravity", "lambda_x1", "lambda_s", "k_s1", "K_s", "beta_m", "beta_M", "lambda_beta",
+            "lambda_omega", "k_eps", "gamma", "K0", "diff_L", "diff_lambda0", "diff_lambda1", "position_boundary",
+            "error_margin", "s_cap", "max_tilt", "attitude_rate_margin", "attitude_s_margin", "rotor_thrust_max",
+            "k_x_per_mass", "k_v_per_mass", "k_R", "k_Omega", "kappa_x1", "a_x1", "x1_floor")
+#: members >= 0 in a scenario: each entry 0 or in PARAM_RANGE
+NONNEGATIVE = ("omega_d_dot_cutoff", "error_linear", "thrust_headroom", "attitude_rate_linear", "attitude_s_linear",
+               "rotor_thrust_min", "rotor_k_f", "reference_derivative_cutoff", "integral_gain", "integral_limit")
+#: members of either sign: each entry in PARAM_RANGE in magnitude (rotor_yaw = spin c_tau_f, one per rotor)
+MAGNITUDE = ("rotor_yaw",)
+#: switches: each exactly 0 or 1 (the law reads them as > 0.5)
+FLAGS = ("diff_velocity_aided", "use_eq39", "thrust_norm", "desired_rates_model")
 
 
 # ----------------------------------------------------------------------------- expressions
 @dataclass(frozen=True)
 class Expr:
-    """An expression over parameter members: ("p", name, i), ("c", value), (op, a, b) for + - *, ("abs", a)."""
+    """An expression over parameter members: ("p", name, i), ("c", value), (op, a, b) for + - *, ("abs", a),
+    ("nz", a, b): a if a != 0, else b."""
 
     op: str
     args: tuple
@@ -139,6 +161,8 @@ class Expr:
         if op == "abs":
             return abs(a[0].value(vals, f32))
         x, y = a[0].value(vals, f32), a[1].value(vals, f32)
+        if op == "nz":
+            return x if x != 0 else y
         with np.errstate(all="ignore"):
             if op == "+":
                 return x + y
@@ -156,6 +180,9 @@ class Expr:
             return literal(a[0])
         if op == "abs":
             return f"{fabs_name}({a[0].c(offs, literal, fabs_name)})"
+        if op == "nz":
+            x, y = a[0].c(offs, literal, fabs_name), a[1].c(offs, literal, fabs_name)
+            return f"(({x} != {literal(0.0)}) ? {x} : {y})"
         return f"({a[0].c(offs, literal, fabs_name)} {op} {a[1].c(offs, literal, fabs_name)})"
 
     def text(self) -> str:
@@ -166,6 +193,8 @@ class Expr:
             return f"{a[0]:.12g}"
         if op == "abs":
             return f"|{a[0].text()}|"
+        if op == "nz":
+            return f"({a[0].text()} if {a[0].text()} != 0 else {a[1].text()})"
         return f"({a[0].text()} {op} {a[1].text()})"
 
 
@@ -184,6 +213,11 @@ def K(value) -> Expr:
 
 def fabs(x) -> Expr:
     return Expr("abs", (_e(x),))
+
+
+def nonzero_or(x, y) -> Expr:
+    """``x`` where it is not 0, else ``y`` (for "0 or in a range")."""
+    return Expr("nz", (_e(x), _e(y)))
 
 
 def _sum(terms):
@@ -388,18 +422,80 @@ def _rotor_rules(n: int) -> list:
     return out
 
 
+#: the sizes of the vector members the range rules cover (others: 1; rotor_yaw: one per rotor, rotor_rules)
+_ENTRIES = {"K_s": 3, "K0": 3}
+
+
+def _implied(name: str, i: int, bound: float, op: str) -> bool:
+    """True if a rule of the vehicle, the gains or the practical limits already bounds entry i of ``name`` by a
+    constant at least as tight (e.g. lambda_x1 > 1.97 implies lambda_x1 >= 1e-9): the range rule is left out
+    (the decision is the same; the C is smaller)."""
+    for r in _vehicle_rules() + _gain_rules() + _practical_rules():
+        lhs, rop, rhs = r.test
+        if not (lhs.op == "p" and lhs.args == (name, i) and rhs.op == "c"):
+            continue
+        c = rhs.args[0]
+        if op == ">=" and rop in (">", ">=") and c >= bound:
+            return True
+        if op == "<=" and rop in ("<", "<=") and c <= bound:
+            return True
+    return False
+
+
+def _range_rules(names=POSITIVE + NONNEGATIVE, entries=None) -> list:
+    """The loader's ranges on the parameters (module docstring), as rules: one definition for all three; the
+    switches and the inertia's principal moments with them when ``names`` is the default."""
+    lo, hi = PARAM_RANGE
+    rng = f"[{lo:g}, {hi:g}]"
+    sizes = dict(_ENTRIES, **(entries or {}))
+    out = []
+    for name in names:
+        for i in range(sizes.get(name, 1)):
+            tag = f"{name}_range" + (f"_{i}" if name in sizes else "")
+            x = P(name, i)
+            if name in NONNEGATIVE:
+                low, text = nonzero_or(x, lo) >= lo, f"{name} is 0 or in {rng}"
+            elif name in MAGNITUDE:
+                low, text, x = fabs(x) >= lo, f"|{name}| in {rng}", fabs(x)
+            else:
+                low, text = x >= lo, f"{name} in {rng}"
+            text += " (the range of every number of a scenario, for the float C)"
+            if not _implied(name, i, lo, ">="):
+                out.append(Rule(f"{tag}_low", low, text, "range", name, i))
+            if not _implied(name, i, hi, "<="):
+                out.append(Rule(f"{tag}_high", x <= hi, text, "range", name, i))
+    if names != POSITIVE + NONNEGATIVE:
+        return out
+    for name in FLAGS:
+        f = P(name)
+        text = f"{name} is 0 or 1 (a switch)"
+        out += [Rule(f"{name}_switch_low", f * (f - 1) >= 0, text, "switch", name),
+                Rule(f"{name}_switch_high", f * (f - 1) <= 0, text, "switch", name)]
+    J = [[_J(i, j) for j in range(3)] for i in range(3)]
+    for tag, M in (("low", [[(J[i][j] - lo) if i == j else J[i][j] for j in range(3)] for i in range(3)]),
+                   ("high", [[(K(hi) - J[i][j]) if i == j else (K(0.0) - J[i][j]) for j in range(3)]
+                             for i in range(3)])):
+        e1 = M[0][0] + M[1][1] + M[2][2]
+        e2 = _sum([M[i][i] * M[j][j] - M[i][j] * M[j][i] for i, j in ((0, 1), (0, 2), (1, 2))])
+        text = f"the principal moments of the inertia lie in {rng} kg m^2 (M^-1 enters the simulator and the float C)"
+        out += [Rule(f"inertia_range_{tag}_e1", e1 >= 0, text, "range", "inertia", 8),
+                Rule(f"inertia_range_{tag}_e2", e2 >= 0, text, "range", "inertia", 8),
+                Rule(f"inertia_range_{tag}_e3", _det3(M) >= 0, text, "range", "inertia", 8)]
+    return out
+
+
 _ROTOR_RULES: dict = {}
 
 
 def rotor_rules(n: int) -> tuple:
-    """The rotor rules for n rotors (cached)."""
+    """The rotor rules for n rotors (cached), with the range of each rotor's yaw moment."""
     if n not in _ROTOR_RULES:
-        _ROTOR_RULES[n] = tuple(_rotor_rules(n))
+        _ROTOR_RULES[n] = tuple(_rotor_rules(n) + _range_rules(MAGNITUDE, {"rotor_yaw": n}))
     return _ROTOR_RULES[n]
 
 
 #: every rule, in the order they are checked (the first broken one is reported)
-_BASE_RULES: tuple = tuple(_vehicle_rules() + _gain_rules() + _practical_rules())
+_BASE_RULES: tuple = tuple(_vehicle_rules() + _gain_rules() + _practical_rules() + _range_rules())
 #: every rule of a four-rotor airframe (:func:`for_layout` takes the rotor rules of the layout's n)
 RULES: tuple = _BASE_RULES + rotor_rules(4)
 #: rules the loader only warns about (the C does not check them): the exact triangle inequality
