@@ -297,6 +297,7 @@ def verify(scenario_path=None, lam=3.0, out_dir=None, *, force: bool = False) ->
         stage = "the settling certificate of the fixed-time variant"
         fixed_time, settling_cert = _fixed_time_section(scn, bounds, certs)
         done["fixed_time"] = fixed_time
+        done["settling_certificate"] = settling_cert
         stage = "the flight prediction"
         from .flight_margin import report_section
         flight = report_section(scn)
@@ -375,7 +376,9 @@ def _write_partial(folder, scn, lam, stage, done, seconds):
         cert = done["phi_certificate"]
         report["phi_claim"] = cert.claim()
         folder.write_text("phi_certificate.json", json.dumps(_jsonable(cert.to_dict()), indent=1) + "\n")
-        folder.write_text("settling_certificate.json", json.dumps(_jsonable(settling_cert.to_dict()), indent=1) + "\n")
+    if done.get("settling_certificate") is not None:
+        folder.write_text("settling_certificate.json",
+                          json.dumps(_jsonable(done["settling_certificate"].to_dict()), indent=1) + "\n")
     folder.write_text("report.json", json.dumps(_jsonable(report), indent=1, default=str) + "\n")
     md = [f"# fxtsym verify: {scn.name} (partial: interrupted)", "",
           f"Interrupted during {stage} after {seconds:.1f} s; no verdict is given.", "",
