@@ -6,7 +6,7 @@ Measured in one run, on the same 200 samples (the paper scenario from the refere
 position error drawn log-uniformly in [1 mm, 10 cm], random directions; every flight runs its
 10 s):
 
-1. ``fxtsym campaign`` (:func:`fxtsym.campaign.run.run_campaign`) on a LocalCluster of ``--workers``
+1. ``fxtsym campaign`` (:func:`fxtsym.campaigns.run.run_campaign`) on a LocalCluster of ``--workers``
    processes (default 2): the whole command without the report (spec, code generation, cluster
    start, 200 flights, part files, flights.parquet, cluster close), and the flying part alone.
    Target: <= 10 s wall on this 2-core machine.
@@ -31,8 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from fxtsym import scenarios as S
-from fxtsym.campaign.run import prepare, run_campaign
-from fxtsym.campaign.samples import initial_state
+from fxtsym.campaigns.run import prepare, run_campaign
+from fxtsym.campaigns.samples import initial_state
 from fxtsym.sim import cbackend
 from fxtsym.sim.artifacts import load_artifacts
 from fxtsym.sim.engine import simulate

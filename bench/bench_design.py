@@ -4,7 +4,7 @@
     .venv/bin/python bench/bench_design.py [--presets crazyflie,hummingbird,...] [--duration 10] [--skip-rotorpy]
                                             [--campaign] [--workers N] [--out DIR]
 
-For each preset: ``fxtsym.design.design(load_vehicle(preset))`` -> the scenario (its rules beside its values),
+For each preset: ``fxtsym.gain_design.design(load_vehicle(preset))`` -> the scenario (its rules beside its values),
 its controller generated (fxtsym.codegen.generate), then
 
 1. **RotorPy** (needs ``fxtsym[rotorpy]``): RotorPy's own Multirotor with the preset's stock ``quad_params``
@@ -15,7 +15,7 @@ its controller generated (fxtsym.codegen.generate), then
    3 s for both, their ratio, the exit of each; target: fxtsym <= SE3Control and no divergence.  Only for
    presets RotorPy ships (crazyflie, hummingbird).
 2. **fxtsym's simulator** (``--campaign``; the c backend, rotors with their lag): the shipped spec
-   ``campaigns/design_<preset>.toml`` through ``fxtsym.campaign.run.run_campaign``: 20 seeded random draws of
+   ``campaigns/design_<preset>.toml`` through ``fxtsym.campaigns.run.run_campaign``: 20 seeded random draws of
    0-2 m, 0-2 m/s, 0-60 degrees of initial error, -30..+30% mass and inertia error of the controller, the
    designed disturbance; converged = |e_p| < 5 cm from t = 8 s to the end of a 10 s flight.  Target: at
    least 95% converged.
@@ -41,7 +41,7 @@ ROTORPY = {"crazyflie": "crazyflie_params", "hummingbird": "hummingbird_params"}
 def designed(preset: str, work: Path, wind: float = 0.0):
     """(Design, scenario file, generated folder) of a preset (designed for a constant ``wind``, m/s)."""
     from fxtsym.codegen import generate
-    from fxtsym.design import Requirements, design
+    from fxtsym.gain_design import Requirements, design
     from fxtsym.scenarios.vehicles import load_vehicle_file
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -101,7 +101,7 @@ def bench_campaign(preset: str, out: Path, workers: int) -> bool:
     """The shipped spec campaigns/design_<preset>.toml through run_campaign: converged share, target >= 95%."""
     import pyarrow.parquet as pq
 
-    from fxtsym.campaign.run import run_campaign
+    from fxtsym.campaigns.run import run_campaign
     spec = Path(__file__).resolve().parents[1] / "campaigns" / f"design_{preset}.toml"
     t0 = time.perf_counter()
     with warnings.catch_warnings():

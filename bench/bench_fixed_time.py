@@ -18,7 +18,7 @@ direction; the settling time to a threshold is the time after which |e_p| stays 
    1 and 10 kHz (a log grid 0.5 .. 100 m).
 5. The rotor vehicle: the variant with the flight-ready limits against the flight-ready variant: time to 5 cm and
    RMS |e_p| after 3 s under the paper's disturbances from the shipped initial condition, and from e0 = 0.1 .. 10 m.
-6. The rotor vehicle: the region R in which T_max can hold (:mod:`fxtsym.verify.fixed_time_region`, derived from the
+6. The rotor vehicle: the region R in which T_max can hold (:mod:`fxtsym.verification.fixed_time_region`, derived from the
    rotors' limits), on the paper's trajectory and on hover; flights from inside and outside it, with and without
    the boundary layer P1.
 """
@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from fxtsym import scenarios as S
-from fxtsym.campaign.variants import dump_toml
+from fxtsym.campaigns.variants import dump_toml
 from fxtsym.codegen import generate
 from fxtsym.sim.artifacts import load_artifacts
 from fxtsym.sim.engine import simulate
@@ -89,9 +89,9 @@ def _fly(scn, art, e0, d, rate, duration=6.0, ds=1.0):
 
 
 def certified(scn) -> float:
-    from fxtsym.verify.certificate import certify_phi
-    from fxtsym.verify.settling_certificate import certify_settling
-    from fxtsym.verify.settling_checker import check_settling_certificate
+    from fxtsym.verification.certificate import certify_phi
+    from fxtsym.verification.settling_certificate import certify_settling
+    from fxtsym.verification.settling_checker import check_settling_certificate
     phi = certify_phi(scn.position.lambda_x1, with_min=False)
     c = certify_settling(scn, phi_cert=phi)
     ok = check_settling_certificate(json.loads(json.dumps(c.to_dict())), json.loads(json.dumps(phi.to_dict())))
@@ -177,9 +177,9 @@ def rotor(variants, rows, e0s):
 
 
 def region_flights(tmp, rows):
-    """Item 6: the region R of :func:`fxtsym.verify.fixed_time_region.fixed_time_region`, flown from inside and outside."""
+    """Item 6: the region R of :func:`fxtsym.verification.fixed_time_region.fixed_time_region`, flown from inside and outside."""
     from fxtsym.quadrotor import controller as C
-    from fxtsym.verify.fixed_time_region import fixed_time_region
+    from fxtsym.verification.fixed_time_region import fixed_time_region
     print("\n6. rotor vehicle, the region R where T_max can hold (fxtsym verify); max |e_p| after T_max (20 s flights, "
           "e_p'(0) = 0), with the boundary layer P1 (eps 0.1 m/s, flight-ready) and without it (eps 1e-4: sign(s))")
     for label, traj in (("paper's trajectory", None), ("hover", ["0", "0", "1"])):

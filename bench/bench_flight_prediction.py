@@ -5,7 +5,7 @@
 For each airframe below and every (motor lag, control rate) of the grid (lags 5-150 ms, rates
 50-2000 Hz), the script
 
-1. predicts: :func:`fxtsym.verify.flight_margin.predict_model` (the hover loop linearised, ZOH, rotor lag;
+1. predicts: :func:`fxtsym.verification.flight_margin.predict_model` (the hover loop linearised, ZOH, rotor lag;
    stable when its spectral radius is below 1);
 2. flies the same scenario in fxtsym's own simulator (the generated C, the ``c`` backend; rotors with
    the first-order lag, the mixer): hover at the origin, no disturbance, no noise, for :data:`DURATION` s,
@@ -23,7 +23,7 @@ and prints a table per airframe and perturbation, the disagreements, and the agr
 (prediction stable == flight converged) for each perturbation.  Target: >= 95% (on the small one,
 the prediction's claim; the large one is reported beside it).  For the large perturbation a second
 prediction is scored too: the linear one *and* the describing-function estimate of
-:mod:`fxtsym.verify.flight_margin` (converges when stable and the flight's initial max |s_omega,i| is
+:mod:`fxtsym.verification.flight_margin` (converges when stable and the flight's initial max |s_omega,i| is
 below ``limit_cycle_s_omega``, the amplitude above which P9's saturation may hold a limit cycle).
 
 Airframes (the practical variant, ``paper_vehicle_practical.toml``'s gains):
@@ -51,8 +51,8 @@ from fxtsym import scenarios as S
 from fxtsym.codegen import generate
 from fxtsym.sim.artifacts import load_artifacts
 from fxtsym.sim.engine import simulate
-from fxtsym.verify.flight_margin import limit_cycle_amplitude, predict_model, reaching_gain_margin
-from fxtsym.verify.linearise import hover_model
+from fxtsym.verification.flight_margin import limit_cycle_amplitude, predict_model, reaching_gain_margin
+from fxtsym.verification.linearise import hover_model
 
 LAGS_MS = (5.0, 10.0, 20.0, 35.0, 50.0, 72.0, 100.0, 150.0)
 RATES_HZ = (50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0)

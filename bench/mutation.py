@@ -63,13 +63,13 @@ DESELECT = ["tests/codegen/test_codegen_generate.py::test_generating_in_two_proc
 #: test folders not run against mutants: the campaign tests fly through `fxtsym campaign` in subprocesses
 #: started in a temporary working folder (and Dask workers), where mutmut's trampolines cannot find the
 #: [tool.mutmut] configuration; the flights they check are the simulator's, which tests/sim covers in-process
-EXCLUDED_TESTS = ("tests/campaign/",)
+EXCLUDED_TESTS = ("tests/campaigns/",)
 #: the pseudo test file of the stats: what `fxtsym generate` reaches
 GENERATE = "<fxtsym generate>"
 #: modules whose mutants change what `fxtsym generate` writes (its import closure in these folders)
 GENERATION_DIRS = ("fxtsym/core/", "fxtsym/quadrotor/")
 #: test files that read generated/ (run for every mutant of a module in GENERATION_DIRS)
-GENERATED_READERS = ("tests/sim/", "tests/codegen/test_codegen_generate.py", "tests/verify/test_standalone_harness.py")
+GENERATED_READERS = ("tests/sim/", "tests/codegen/test_codegen_generate.py", "tests/verification/test_standalone_harness.py")
 PRELOAD = ("numpy", "scipy", "scipy.integrate", "scipy.optimize", "scipy.linalg", "scipy.spatial.transform",
            "sympy", "casadi", "mpmath", "flint", "control", "matplotlib", "matplotlib.pyplot", "pytest",
            "hypothesis", "libcst", "mutmut.mutation.trampoline", "cffi")
@@ -84,44 +84,44 @@ EQUIVALENT: dict[tuple[str, str, str, str], str] = {
     ("fxtsym/core/intervals.py", "compile_arb", "if x.is_Rational and x.q <= 64:", "if x.is_Rational and x.q <= 65:"):
         "a rational exponent with denominator 65 then uses arb's 65th root instead of exp(x log b): both are "
         "rigorous enclosures of b^(p/65) for b > 0 and NaN for b < 0",
-    ("fxtsym/verify/conditions.py", "lemma22", "T1 + g_inf / (2 * k * m) if ok else math.inf,",
+    ("fxtsym/verification/conditions.py", "lemma22", "T1 + g_inf / (2 * k * m) if ok else math.inf,",
      "T1 + g_inf / (3 * k * m) if ok else math.inf,"):
         "g_inf = +inf (the series of (10) diverges), so the bound (9) is +inf whatever positive factor divides it",
     ("fxtsym/core/so3.py", "quat_normalize", "return ca.if_else(ok, qs / ca.if_else(ok, n, 1.0), ca.vertcat(1, 0, 0, 0))",
      "return ca.if_else(ok, qs / ca.if_else(ok, n, 2.0), ca.vertcat(1, 0, 0, 0))"):
         "the inner guard's value is used only when q = 0, where the outer if_else returns the identity instead",
-    ("fxtsym/verify/positivity_brackets.py", "_bracket_end", "cin = certify_phi(lin, with_min=False)", "cin = certify_phi(lin, )"):
+    ("fxtsym/verification/positivity_brackets.py", "_bracket_end", "cin = certify_phi(lin, with_min=False)", "cin = certify_phi(lin, )"):
         "with_min only adds the (non-rigorous, unused here) mpmath min/argmin to the certificate; the bracket is the same",
-    ("fxtsym/verify/bounds.py", "sup_abs", "if v > best:", "if v >= best:"):
+    ("fxtsym/verification/bounds.py", "sup_abs", "if v > best:", "if v >= best:"):
         "differs only on an exact tie: the proved lower bound is the same value; argmax then names another point "
         "where |f| takes that same value",
-    ("fxtsym/verify/phi_minimum.py", "phi_min", "m2, x2 = phi_min_of_c(c, 45)", "m2, x2 = phi_min_of_c(c, 46)"):
+    ("fxtsym/verification/phi_minimum.py", "phi_min", "m2, x2 = phi_min_of_c(c, 45)", "m2, x2 = phi_min_of_c(c, 46)"):
         "the cross-check runs at 46 instead of 45 digits: both agree with the 30-digit run to 1e-25, and the "
         "returned floats are the same",
-    ("fxtsym/verify/checker.py", "_chk_dpsi", "t = arb_series([A, 1], prec=2)", "t = arb_series([A, 1], prec=None)"):
+    ("fxtsym/verification/checker.py", "_chk_dpsi", "t = arb_series([A, 1], prec=2)", "t = arb_series([A, 1], prec=None)"):
         "prec is the series length: with the default length more Taylor terms are carried, the coefficient of order "
         "1 (the enclosure of psi') is the same",
-    ("fxtsym/verify/phi_minimum.py", "_grid",
+    ("fxtsym/verification/phi_minimum.py", "_grid",
      "small = [mp.power(10, -mp.mpf(j) / 25) for j in range(300, 58, -1)]   # [1e-12, 0.0048]",
      "small = [mp.power(10, -mp.mpf(j) / 25) for j in range(300, 58, -2)]   # [1e-12, 0.0048]"):
         "the grid only brackets the local minima, which are then the roots of phi' found in the bracket: with every "
         "second point of [1e-12, 0.0048] the same roots are found (phi_min equal to the last bit for lambda = 1.9, "
         "2, 3, 5, 8, 1e3, 1e6, 1e9, 1e12, where the dip moves through that part of the grid)",
-    ("fxtsym/verify/phi_minimum.py", "phi_min_of_c", "for i in range(1, len(xs) - 1):", "for i in range(2, len(xs) - 1):"):
+    ("fxtsym/verification/phi_minimum.py", "phi_min_of_c", "for i in range(1, len(xs) - 1):", "for i in range(2, len(xs) - 1):"):
         "grid index 1 (x = 1.096e-12) would be a local minimum only if phi's dip (near 0.3 c^(-1/2)) were there, "
         "i.e. c ~ 1e23; phi_min refuses c > 1e22 (PHI_MIN_C_MAX), where the dip is at 2.4e-12 or above (index >= 9)",
-    ("fxtsym/verify/phi_minimum.py", "phi_min_of_c",
+    ("fxtsym/verification/phi_minimum.py", "phi_min_of_c",
      "cands.append((1 / mp.tanh(1), mp.mpf(0)))     # x = 0 (a local maximum, never the minimum)",
      "cands.append((2 / mp.tanh(1), mp.mpf(0)))     # x = 0 (a local maximum, never the minimum)"):
         "phi(x) = (1 - 2|x|/3)/tanh(1) + o(x), so phi(0) = 1/tanh(1) is a local maximum and a dip below it is on the "
         "grid for every c <= 1e22 (c > 1/2: phi -> oo; c = 1/2: phi -> 1/tanh 1 from below); the candidate x = 0 "
         "never wins, and the limit test lim < best does not reach it: any value >= 1/tanh(1) gives the same result",
-    ("fxtsym/verify/checker.py", "_chk_box", "if arb(_chk_p(X, c).lower()) * L / arb(1).tanh() >= arb(phi_lb):",
+    ("fxtsym/verification/checker.py", "_chk_box", "if arb(_chk_p(X, c).lower()) * L / arb(1).tanh() >= arb(phi_lb):",
      "if arb(_chk_p(X, c).lower()) * L / arb(1).tanh() > arb(phi_lb):"):
         "differs only when the lower end of the enclosure equals the stated float bound exactly; the box is then "
         "subdivided and each half (a tighter enclosure) compared again, so the verdict changes only if exact ties "
         "recur down to the depth limit",
-    ("fxtsym/verify/checker.py", "_chk_tail",
+    ("fxtsym/verification/checker.py", "_chk_tail",
      "k = 2 * Ra ** 2 - 2 * Ra.sqrt() - arb(2).log() - arb(1.5) * Ra.log() - Ra.log().log()",
      "k = 2 * Ra ** 2 - 2 * Ra.sqrt() - arb(2).log() - arb(1.5) * Ra.log() + Ra.log().log()"):
         "the check k(R) > 0 runs only for R >= 2 (checked first), where k and the mutant's k + 2 ln ln R are both "

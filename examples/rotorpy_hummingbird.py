@@ -6,7 +6,7 @@
 Needs the optional extra: pip install 'fxtsym[rotorpy]'.  The script
 
 1. takes RotorPy's stock Hummingbird parameters (vehicle_from_quad_params, as a vehicle file would hold
-   them) and designs the practical controller for it (fxtsym.design.design: every gain and limit from a
+   them) and designs the practical controller for it (fxtsym.gain_design.design: every gain and limit from a
    stated rule, written beside it in the scenario file; `fxtsym design --vehicle rotorpy:hummingbird` does
    the same from the command line);
 2. generates the controller's C for it (fxtsym generate) and loads it through the Python binding;
@@ -42,7 +42,7 @@ def main(argv=None) -> int:
     from rotorpy.vehicles.multirotor import Multirotor
 
     from fxtsym.codegen import generate
-    from fxtsym.design import Requirements, design
+    from fxtsym.gain_design import Requirements, design
     from fxtsym.integrations import load
     from fxtsym.integrations.rotorpy import FxtsymController, vehicle_from_quad_params
     from fxtsym.scenarios.vehicles import vehicle_from_dict

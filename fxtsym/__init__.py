@@ -19,8 +19,8 @@ finite for every finite double); the errors :class:`FxtError`, :class:`InputErro
 
 The package is laid out as the pipeline; data flows one way (``tests/test_layout.py`` checks it):
 :mod:`fxtsym.core` (Section II) -> :mod:`fxtsym.quadrotor` (Section III) -> :mod:`fxtsym.baselines` ->
-:mod:`fxtsym.scenarios` -> :mod:`fxtsym.verify`, :mod:`fxtsym.codegen` -> :mod:`fxtsym.sim` ->
-:mod:`fxtsym.campaign`, :mod:`fxtsym.integrations` -> :mod:`fxtsym.api` -> :mod:`fxtsym.cli`.
+:mod:`fxtsym.scenarios` -> :mod:`fxtsym.verification`, :mod:`fxtsym.codegen` -> :mod:`fxtsym.sim` ->
+:mod:`fxtsym.campaigns`, :mod:`fxtsym.integrations` -> :mod:`fxtsym.api` -> :mod:`fxtsym.cli`.
 Heavy libraries (CasADi, SymPy) are imported on first use, so that ``fxtsym --help`` stays fast.
 """
 from .api import Flight, FlightMetrics, Generated, campaign, design, generate, load, load_scenario, simulate, verify

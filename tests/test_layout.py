@@ -20,8 +20,8 @@ import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "fxtsym"
 
-LAYERS = [("core", "vehicles"), ("quadrotor",), ("baselines",), ("scenarios",), ("verify", "codegen"), ("sim", "design"),
-          ("campaign", "integrations"), ("api",), ("cli",)]
+LAYERS = [("core", "vehicles"), ("quadrotor",), ("baselines",), ("scenarios",), ("verification", "codegen"), ("sim", "gain_design"),
+          ("campaigns", "integrations"), ("api",), ("cli",)]
 LEVEL = {name: i for i, names in enumerate(LAYERS) for name in names}
 
 

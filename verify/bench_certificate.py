@@ -9,8 +9,8 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from fxtsym.verify import certificate as C  # noqa: E402
-from fxtsym.verify import positivity_brackets as PB  # noqa: E402
+from fxtsym.verification import certificate as C  # noqa: E402
+from fxtsym.verification import positivity_brackets as PB  # noqa: E402
 
 
 def timed(fn, n=3):

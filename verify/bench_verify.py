@@ -18,8 +18,8 @@ import time
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, ROOT)
 
-from fxtsym.verify import certificate as C  # noqa: E402
-from fxtsym.verify import positivity_brackets as PB  # noqa: E402
+from fxtsym.verification import certificate as C  # noqa: E402
+from fxtsym.verification import positivity_brackets as PB  # noqa: E402
 
 CERT_TARGET = 10.0
 VERIFY_TARGET = 60.0

@@ -3,7 +3,7 @@
 
     python verify/check_certificate.py report/verify/phi_certificate.json [more.json ...]
 
-Needs only Python and python-flint.  The checker is ``fxtsym/verify/checker.py`` of this
+Needs only Python and python-flint.  The checker is ``fxtsym/verification/checker.py`` of this
 checkout, loaded by file path (the fxtsym package, CasADi and SymPy are not imported); it
 recomputes every bound from lambda, eps, R and the box endpoints (or the counterexample) with
 code separate from the certifier's.  Exit status: 0 if every certificate's claim is verified,
@@ -16,7 +16,7 @@ import json
 import sys
 from pathlib import Path
 
-CHECKER = Path(__file__).resolve().parents[1] / "fxtsym" / "verify" / "checker.py"
+CHECKER = Path(__file__).resolve().parents[1] / "fxtsym" / "verification" / "checker.py"
 
 
 def load_checker():

@@ -3,8 +3,8 @@
 
     python verify/check_settling_certificate.py report/verify/settling_certificate.json report/verify/phi_certificate.json
 
-Needs only Python and python-flint.  The checkers are ``fxtsym/verify/settling_checker.py`` and
-``fxtsym/verify/checker.py`` (the phi certificate, a premise: phi_lambda_x1 > 0) of this checkout, loaded by
+Needs only Python and python-flint.  The checkers are ``fxtsym/verification/settling_checker.py`` and
+``fxtsym/verification/checker.py`` (the phi certificate, a premise: phi_lambda_x1 > 0) of this checkout, loaded by
 file path.  Exit status: 0 if the certificate is accepted, 1 if not (the reasons on stderr), 2 for a file that
 cannot be read as JSON.
 """
@@ -15,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parents[1] / "fxtsym" / "verify"
+HERE = Path(__file__).resolve().parents[1] / "fxtsym" / "verification"
 
 
 def _load(name, path):

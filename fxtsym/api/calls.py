@@ -27,7 +27,7 @@ def design(vehicle, requirements=None, *, name=None, strict: bool = False):
         A preset (``"crazyflie"``, ``"crazyflie21"``, ``"hummingbird"``, ``"hexacopter"``, ``"stretched_x"``,
         ``"paper_vehicle"``), a vehicle file, ``"rotorpy:NAME"`` (one of RotorPy's vehicles, converted; needs the
         ``rotorpy`` extra), or a Vehicle with rotors.
-    requirements : fxtsym.design.Requirements or None
+    requirements : fxtsym.gain_design.Requirements or None
         The control rate, the disturbance and wind to reject, the model error to tolerate (default:
         ``Requirements()``, with the rotors' drag of a RotorPy vehicle).
     name : str or None
@@ -37,16 +37,16 @@ def design(vehicle, requirements=None, *, name=None, strict: bool = False):
 
     Returns
     -------
-    fxtsym.design.Design
+    fxtsym.gain_design.Design
         ``scenario`` (a complete :class:`Scenario`), ``rules`` (the rule of every chosen value),
         ``bandwidths``, ``conditions``, ``prediction``; ``to_toml()`` writes it with each rule beside its value.
 
     Raises
     ------
-    fxtsym.design.DesignError
+    fxtsym.gain_design.DesignError
         A requirement no gains meet: which one, and by how much.
     """
-    from ..design import Requirements, design as run_design
+    from ..gain_design import Requirements, design as run_design
     from ..scenarios.model import Vehicle
     from ..scenarios.vehicles import load_vehicle_file
     drag = None
@@ -161,10 +161,10 @@ def verify(scenario=None, *, lam: float = 3.0):
 
     Returns
     -------
-    fxtsym.verify.report.VerifyResult
+    fxtsym.verification.report.VerifyResult
         ``ok``, ``failures`` (one line each) and ``report`` (what ``report.json`` holds).
     """
-    from ..verify.report import verify as run_verify
+    from ..verification.report import verify as run_verify
     with _scenario_file(scenario) as path:
         return run_verify(path, lam)
 
@@ -210,7 +210,7 @@ def campaign(spec, out, *, workers=None, scheduler=None, force: bool = False) ->
     Parameters
     ----------
     spec : str or pathlib.Path
-        The campaign spec (TOML; see :mod:`fxtsym.campaign.spec`).
+        The campaign spec (TOML; see :mod:`fxtsym.campaigns.spec`).
     out : str or pathlib.Path
         The campaign's folder (``flights.parquet``, ``report.md``, ``campaign.json``, part files); a rerun
         into it flies only what is missing.
@@ -226,7 +226,7 @@ def campaign(spec, out, *, workers=None, scheduler=None, force: bool = False) ->
     dict
         The summary written to ``campaign.json``.
     """
-    from ..campaign.run import run_campaign
+    from ..campaigns.run import run_campaign
     return run_campaign(spec, out, workers=workers, scheduler=scheduler, force=force, progress=False)
 
 

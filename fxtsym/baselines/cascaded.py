@@ -36,7 +36,7 @@ normalised units: the rate loop's output is an angular acceleration, multiplied 
 
 The command's thrust and torque are the wrench the rotors give by the mixer's priority (as the
 practical variant's P8, :func:`fxtsym.quadrotor.practical.feasible_wrench`), ``demand`` the wrench
-asked for.  Gains: :mod:`fxtsym.design.baseline_gains` (from the vehicle's bandwidths); the scenario's
+asked for.  Gains: :mod:`fxtsym.gain_design.baseline_gains` (from the vehicle's bandwidths); the scenario's
 ``[cascaded]`` section holds them.  Every input is clamped to :data:`ENVELOPE` and every division is
 guarded, so every finite input gives finite outputs in double and float.
 """

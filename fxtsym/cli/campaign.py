@@ -4,7 +4,7 @@ Writes into OUT (the rule of :mod:`fxtsym.core.files`): campaign.json, spec.toml
 generated/ (one per variant), parts/ (one file per finished flight), flights.parquet (flights.csv
 with --csv), report.md and its figures; trajectories/ only with --keep-trajectories.  Rerunning
 into the same OUT resumes: finished flights are skipped.  The work is
-:func:`fxtsym.campaign.run.run_campaign`.
+:func:`fxtsym.campaigns.run.run_campaign`.
 """
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def configure(p):
 
 
 def run(args) -> int:
-    from ..campaign.run import _require_extra, run_campaign
+    from ..campaigns.run import _require_extra, run_campaign
     _require_extra()
     s = run_campaign(args.spec, Path(args.out), scheduler=args.scheduler, workers=args.workers, csv=args.csv,
                      keep_trajectories=args.keep_trajectories, force=args.force,

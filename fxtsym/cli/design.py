@@ -1,6 +1,6 @@
 """``fxtsym design``: a complete practical-variant scenario for a vehicle, every value from a stated rule.
 
-The work is :func:`fxtsym.design.design`; this module reads the vehicle (a vehicle file, a preset, or
+The work is :func:`fxtsym.gain_design.design`; this module reads the vehicle (a vehicle file, a preset, or
 ``rotorpy:NAME``: RotorPy's ``rotorpy.vehicles.NAME_params.quad_params`` through
 :func:`fxtsym.integrations.rotorpy.vehicle_from_quad_params`), the requirements from the flags, and writes
 the scenario file (:func:`fxtsym.core.files.write_owned_file`: never over a file fxtsym design did not write).
@@ -67,7 +67,7 @@ def rotorpy_vehicle(name: str):
 def run(args) -> int:
     from ..core.errors import InputError
     from ..core.files import owned_marker, write_owned_file
-    from ..design import Requirements, design
+    from ..gain_design import Requirements, design
     from ..scenarios.vehicles import load_vehicle_file
     drag_default = None
     if args.vehicle.startswith("rotorpy:"):
@@ -95,7 +95,7 @@ def run(args) -> int:
                         f"the paper's gain conditions: {held} of {len(d.conditions)} held",
                         *[f"NOT HELD: {line}" for line in d.unmet],
                         *d.prediction_lines,
-                        "Each value's rule is beside it (fxtsym/design/rules.py); a deviation of the law is P1-P9."])
+                        "Each value's rule is beside it (fxtsym/gain_design/rules.py); a deviation of the law is P1-P9."])
     write_owned_file(args.out, d.to_toml(header), "design", force=args.force)
     for line in d.unmet + [x for x in d.prediction_lines if "warning" in x]:
         print(f"fxtsym design: warning: {line}", file=sys.stderr)

@@ -37,7 +37,7 @@ def run(args) -> int:
     from .. import scenarios as scenario
     from ..core.files import OutputFolder
     from ..core.interrupt import Interrupted
-    from ..verify import gains
+    from ..verification import gains
     scn = scenario.load(args.scenario)
     folder = OutputFolder(args.out, "run", force=args.force)
     out = folder.path

@@ -1,6 +1,6 @@
 """``fxtsym verify``: the paper audit, the phi certificate and a scenario's gains report -> report.md/json.
 
-The work is :func:`fxtsym.verify.report.verify`; see :mod:`fxtsym.verify.report` for the three parts,
+The work is :func:`fxtsym.verification.report.verify`; see :mod:`fxtsym.verification.report` for the three parts,
 the files written and the exit status.
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ def configure(p):
 
 
 def run(args) -> int:
-    from ..verify.report import summary_line, verify
+    from ..verification.report import summary_line, verify
     res = verify(args.scenario, args.lam, args.out, force=args.force)
     print(f"fxtsym verify: {summary_line(res)}; report in {Path(args.out) / 'report.md'} ({res.seconds:.1f} s)")
     if not res.ok:
@@ -40,7 +40,7 @@ def pipeline_stage(scenario_path, out_dir: Path, **context) -> dict:
     works from the symbolic definitions and the scenario only.
     """
     from ..core.errors import FxtError
-    from ..verify.report import summary_line, verify
+    from ..verification.report import summary_line, verify
     force = bool(context.pop("force", False))
     try:
         res = verify(scenario_path, 3.0, out_dir, force=force)

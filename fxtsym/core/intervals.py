@@ -7,7 +7,7 @@ balls of that number; pi and e are arb constants.  Anything without a rigorous a
 raises :class:`UnsupportedExpression`.
 
 Used by the plant check of Section II.B (g(x) != 0 on a box, :mod:`fxtsym.core.general`) and by the
-disturbance bounds of :mod:`fxtsym.verify.bounds`.
+disturbance bounds of :mod:`fxtsym.verification.bounds`.
 """
 from __future__ import annotations
 

@@ -37,7 +37,7 @@ tanh(1), tanh(x^2) >= tanh(1)), so |x1| reaches 1 within int_1^inf dx/(beta_s x^
 for |x1| <= 1, |sigma| >= kappa_x1 |x1|^a (tau has the sign of x1), so 0 is reached within
 int_0^1 dx/(beta_s kappa_x1 x^a) = 1/(beta_s kappa_x1 (1 - a)).  a >= 1/2 keeps the control bounded on
 the sliding set (sigma'(x1) x1' = -beta sigma' sigma ~ |x1|^(2a - 1) there).  The certificate
-(:mod:`fxtsym.verify.settling_certificate`) proves every number of this for a scenario with arb.
+(:mod:`fxtsym.verification.settling_certificate`) proves every number of this for a scenario with arb.
 
 The price (stated, not hidden): off the sliding set, sigma'(x1) x1' is unbounded where x1 crosses 0 with
 x1' != 0 (the terminal-sliding-mode singularity; integrable in time, so x2 stays bounded, but u is not).

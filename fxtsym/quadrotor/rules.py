@@ -29,7 +29,7 @@ What is checked (:func:`for_layout` picks the rules whose members a layout has):
   Izz = 2.89e-5 is 1.05% above Ixx + Iyy = 2.86e-5), the C accepts it silently.
 * the paper's conditions that do not depend on the disturbance: (7)/(17) lambda_x1 > 1.5/tanh(1),
   Lemma 2.3 b) phi_lambda_x1 > 0 (proved for lambda in [1/tanh(1) - 1/2, :data:`LAMBDA_PHI_MAX`]
-  by ``fxtsym.verify.certificate``; phi is evaluated with lambda_x1 in (20)), (22) lambda_s >
+  by ``fxtsym.verification.certificate``; phi is evaluated with lambda_x1 in (20)), (22) lambda_s >
   1/tanh(1), (23) k_s1 > 0 and k_s > 0, (16) beta_M > beta_m > 0, (15) lambda > 0, (7) on (53)
   lambda_omega > 1.5/tanh(1), k_eps > 0 (50), gamma > 0 (40), K0 > 0 (51), the differentiator's
   L, lambda0, lambda1 > 0 and omega_d_dot_cutoff >= 0.  (23)'s k_s > delta_s/mu_s and (8) on (53)

@@ -1,5 +1,5 @@
-"""The baselines' gains come from the design step (fxtsym.design.baseline_gains on the bandwidths of
-fxtsym.design.bandwidth), not from hand-tuning: the shipped scenarios hold exactly what the rules give, and
+"""The baselines' gains come from the design step (fxtsym.gain_design.baseline_gains on the bandwidths of
+fxtsym.gain_design.bandwidth), not from hand-tuning: the shipped scenarios hold exactly what the rules give, and
 each rule does what its docstring says (the loops' natural frequency and damping, Hurwitz third-order loops,
 the shared limits equal to the flight-ready variant's)."""
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from fxtsym import scenarios as S
-from fxtsym.design import baseline_gains as BG
+from fxtsym.gain_design import baseline_gains as BG
 
 RATE = 500.0
 
@@ -32,7 +32,7 @@ def test_shipped_gains_are_the_design_steps(name, variant, section):
 
 def test_shared_limits_are_the_flight_ready_variants_rules():
     """The tilt limit and the headroom of the baselines are those the design step gives the flight-ready variant."""
-    from fxtsym.design import design
+    from fxtsym.gain_design import design
     v = S.load(S.shipped("paper_vehicle_practical")).vehicle
     pr = design(v).scenario.practical
     assert BG.limits(v) == pytest.approx((pr.max_tilt_deg, pr.thrust_headroom), rel=1e-3)
@@ -42,7 +42,7 @@ def test_the_rules_give_the_stated_loops():
     """Position/velocity cascade: s^2 + vel_p s + vel_p pos_p has natural frequency w_p and damping ZETA; with
     the integral, the third-order loops of both baselines are Hurwitz; the geometric attitude loop has natural
     frequency w_a on the larger roll/pitch inertia."""
-    from fxtsym.design.bandwidth import bandwidths, hover_authority
+    from fxtsym.gain_design.bandwidth import bandwidths, hover_authority
     v = S.load(S.shipped("paper_vehicle_practical")).vehicle
     bw = bandwidths(v, RATE)
     c = BG.cascaded_gains(v, bw, hover_authority(v))
@@ -61,11 +61,11 @@ def test_the_rules_give_the_stated_loops():
 @pytest.mark.parametrize("variant,section,name", [("cascaded", "cascaded", "paper_vehicle_cascaded"),
                                                   ("geometric", "geometric", "paper_vehicle_geometric_flown")])
 def test_design_step_designs_the_baselines(variant, section, name):
-    """fxtsym.design.design(vehicle, variant=...) gives the baseline's section by the same rules (the shipped
+    """fxtsym.gain_design.design(vehicle, variant=...) gives the baseline's section by the same rules (the shipped
     scenario's, on the paper vehicle at 500 Hz), a rule beside each value, and a file that reads back."""
     import tomllib
 
-    from fxtsym.design import design
+    from fxtsym.gain_design import design
     from fxtsym.scenarios.loader import from_dict
     v = S.load(S.shipped("paper_vehicle_practical")).vehicle
     d = design(v, variant=variant)

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from fxtsym.verify import certificate as C
+from fxtsym.verification import certificate as C
 from fxtsym.cli import main
 from fxtsym.cli.verify import pipeline_stage
 from fxtsym.scenarios import default_path

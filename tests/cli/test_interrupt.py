@@ -16,7 +16,7 @@ import pytest
 from conftest import REPO, require_tool
 
 from fxtsym.core.files import TMP_PREFIX
-from fxtsym.verify.checker import check_certificate
+from fxtsym.verification.checker import check_certificate
 
 CLI = [sys.executable, "-m", "fxtsym.cli"]
 

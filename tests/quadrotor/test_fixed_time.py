@@ -76,7 +76,7 @@ def test_layout_and_defaults():
 
 
 def test_limits_default_to_practical_on_the_rotor_vehicle():
-    from fxtsym.campaign.variants import dump_toml
+    from fxtsym.campaigns.variants import dump_toml
     import tomllib
     data = tomllib.loads(S.shipped("paper_vehicle_practical").read_text())
     data["controller"] = {"variant": "fixed_time"}

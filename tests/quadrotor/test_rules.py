@@ -33,7 +33,7 @@ def test_lambda_limits_are_the_paper_s():
 
 
 def test_the_phi_limit_is_proved_and_tight():
-    from fxtsym.verify.certificate import certify_phi
+    from fxtsym.verification.certificate import certify_phi
     assert certify_phi(R.LAMBDA_PHI_MAX, with_min=False).positive                # phi > 0 proved at 8.1344
     assert certify_phi(8.13443, with_min=False).status == "counterexample"        # and fails just above
 
