@@ -72,7 +72,7 @@ GENERATION_DIRS = ("fxtsym/core/", "fxtsym/quadrotor/")
 GENERATED_READERS = ("tests/sim/", "tests/codegen/test_codegen_generate.py", "tests/verification/test_standalone_harness.py")
 PRELOAD = ("numpy", "scipy", "scipy.integrate", "scipy.optimize", "scipy.linalg", "scipy.spatial.transform",
            "sympy", "casadi", "mpmath", "flint", "control", "matplotlib", "matplotlib.pyplot", "pytest",
-           "hypothesis", "libcst", "mutmut.mutation.trampoline", "cffi")
+           "hypothesis", "libcst", "mutmut.mutation.trampoline")
 
 #: (module, function, removed line, added line) -> why the mutant cannot change behaviour
 EQUIVALENT: dict[tuple[str, str, str, str], str] = {

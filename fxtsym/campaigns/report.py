@@ -172,11 +172,23 @@ def _only(rows, prep, free):
 
 # ----------------------------------------------------------------------------- figures
 
+class _Figures:
+    """pyplot's ``subplots`` and ``close`` on :class:`matplotlib.figure.Figure`: no global backend is chosen (a
+    notebook that runs a campaign keeps its own); ``savefig`` draws the PNG with the Agg canvas."""
+
+    @staticmethod
+    def subplots(nrows=1, ncols=1, *, figsize=None, **kwargs):
+        from matplotlib.figure import Figure
+        fig = Figure(figsize=figsize)
+        return fig, fig.subplots(nrows, ncols, **kwargs)
+
+    @staticmethod
+    def close(fig):
+        """Nothing to release: the figure is not registered with pyplot."""
+
+
 def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+    return _Figures
 
 
 def _save(fig, folder, name):

@@ -53,7 +53,7 @@ MAX_MARKER_BYTES = 1 << 20
 #: only names its marker may list, and the only names it may write
 OUTPUT_NAMES = {
     "simulate": r"(metrics\.json|claims\.md|trajectory\.(npz|csv)|sweeps\.(md|json)|[a-z0-9_]+\.png)",
-    "verify": r"(report\.(json|md)|phi_certificate\.json)",
+    "verify": r"(report\.(json|md)|phi_certificate\.json|settling_certificate\.json)",
     "run": r"(summary\.(json|md)|generate|verify|simulate)",
     "campaign": r"(campaign\.json|spec\.toml|scenarios|generated|parts|trajectories|flights\.(parquet|csv)|"
                 r"report\.md|fig_[A-Za-z0-9_]+\.png)",

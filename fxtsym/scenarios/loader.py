@@ -420,13 +420,12 @@ def _apply_rules(r: _Reader, rules, vals, variant: str):
     bad = R.first_broken(rules, vals)
     if bad is not None:
         raise r.err(_rule_key(bad.member, variant), f"{bad.text} [{bad.source}]; got {_shown(bad.member, vals)}")
-    if "rotor_pinv" in vals:
-        # the geometry rules in float too (products of positions and the pseudo-inverse): the float C's check
-        rot = [x for x in rules if x.source == "rotors"]
-        bad = R.first_broken(rot, vals, "float")
-        if bad is not None:
-            raise r.err(_rule_key(bad.member, variant), f"{bad.text} [{bad.source}], evaluated in single precision "
-                                                        f"(the float C); got {_shown(bad.member, vals)}")
+    # every rule in float too, as the float C evaluates it (near a threshold single precision may decide the
+    # other way): a scenario the loader accepts is accepted by both builds of the C
+    bad = R.first_broken(rules, vals, "float")
+    if bad is not None:
+        raise r.err(_rule_key(bad.member, variant), f"{bad.text} [{bad.source}], evaluated in single precision "
+                                                    f"(the float C); got {_shown(bad.member, vals)}")
     if "inertia" in vals:
         warn = R.first_broken(R.WARNINGS, vals)
         if warn is not None:

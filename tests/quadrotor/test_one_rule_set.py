@@ -62,13 +62,16 @@ EXTRA = (-0.0, 5e-324, -5e-324, 1e-300, -1.0, math.inf, math.nan)
 
 @pytest.fixture(scope="module")
 def deciders(tmp_path_factory):
-    """{scenario name: (controller of its generated C, its TOML data)}."""
+    """{scenario name: (controller of its generated C in double, its TOML data, the same in float)}.
+
+    The loader accepts a scenario only when both builds of the C accept its parameters (a rule is evaluated in
+    double and in the float C's single precision), so the C's decision compared with it is both builds'."""
     require_tool("gcc", "gcc")
     out = {}
     for name in SCENARIOS:
         folder = tmp_path_factory.mktemp(name) / "generated"
         generate(folder, S.shipped(name))
-        out[name] = (load(folder), tomllib.loads(S.shipped(name).read_text()))
+        out[name] = (load(folder), tomllib.loads(S.shipped(name).read_text()), load(folder, "float"))
     return out
 
 
@@ -95,16 +98,26 @@ def _around(t):
     return [t, float(np.nextafter(t, math.inf)), float(np.nextafter(t, -math.inf))]
 
 
-def _decide(ctl, data, member, i, x):
-    """(C check accepts, step accepts, loader accepts) with params[member][i] = x."""
+def _c_decides(ctl, member, i, x):
+    """(the C check accepts, the step accepts) with params[member][i] = x, in the build of ``ctl``."""
     ctl.default_params()
     off = ctl._layouts["params"].members[member][0]
     ctl.params.array[off + i] = x
     rule, _ = ctl.broken_rule()
-    c_ok = rule is None and all(math.isfinite(v) for v in ctl.params.array)
+    c_ok = rule is None and all(math.isfinite(float(v)) for v in ctl.params.array)
     ctl.state.array[:] = 0.0
     st_ = ctl.step_status(ctl.setpoint, ctl.new("meas").update(q=[1, 0, 0, 0]), ctl.dt)
-    step_ok = st_ not in (Status.PARAMS, Status.NONFINITE)
+    ctl.default_params()
+    return c_ok, st_ not in (Status.PARAMS, Status.NONFINITE)
+
+
+def _decide(ctl, data, member, i, x, ctl_float=None):
+    """(C check accepts, step accepts, loader accepts) with params[member][i] = x; with ``ctl_float``, the C's
+    decisions are those of both builds (the loader's promise: a scenario it accepts runs in double and float)."""
+    c_ok, step_ok = _c_decides(ctl, member, i, x)
+    if ctl_float is not None:
+        cf, sf = _c_decides(ctl_float, member, i, x)
+        c_ok, step_ok = c_ok and cf, step_ok and sf
     d = copy.deepcopy(data)
     sec = d
     path = KEYS[member]
@@ -128,7 +141,7 @@ def _decide(ctl, data, member, i, x):
 
 
 def _cases(deciders):
-    for name, (ctl, data) in deciders.items():
+    for name, (ctl, data, _) in deciders.items():
         fields = list(ctl._layouts["params"].fields)
         rules = R.for_layout(fields)
         defaults = R.values_of(fields, ctl.params.array.astype(float))
@@ -150,8 +163,8 @@ def test_c_check_binding_and_loader_decide_every_boundary_identically(deciders):
     seen, bad = {True: 0, False: 0}, []
     members = set()
     for name, member, i, x in _cases(deciders):
-        ctl, data = deciders[name]
-        c_ok, step_ok, loader_ok = _decide(ctl, data, member, i, x)
+        ctl, data, ctl_float = deciders[name]
+        c_ok, step_ok, loader_ok = _decide(ctl, data, member, i, x, ctl_float)
         if not c_ok == step_ok == loader_ok:
             bad.append((name, member, i, x, c_ok, step_ok, loader_ok))
         seen[c_ok] += 1
@@ -162,7 +175,7 @@ def test_c_check_binding_and_loader_decide_every_boundary_identically(deciders):
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_switches_are_exactly_0_or_1_in_the_c(deciders, name):
-    ctl, _ = deciders[name]
+    ctl, _, _ = deciders[name]
     flags = [f for f in SWITCHES if f in ctl._layouts["params"].members]
     assert flags
     for f in flags:
@@ -180,7 +193,7 @@ def test_switches_are_exactly_0_or_1_in_the_c(deciders, name):
 
 def test_the_c_refuses_a_mass_the_loader_refuses(deciders):
     """mass = 5e-324: the loader refuses it (below 1e-9), so the C check and the step refuse it too."""
-    ctl, data = deciders["paper_vehicle_practical"]
+    ctl, data, _ = deciders["paper_vehicle_practical"]
     assert _decide(ctl, data, "mass", 0, 5e-324) == (False, False, False)
 
 
@@ -188,7 +201,7 @@ def test_the_c_refuses_a_mass_the_loader_refuses(deciders):
 @given(member=st.sampled_from(sorted(KEYS)), x=st.floats(allow_nan=True, allow_infinity=True), entry=st.integers(0, 2))
 def test_fuzz_any_value_is_decided_identically(deciders, member, x, entry):
     name = SCENARIOS[1] if KEYS[member][0] == "geometric" else SCENARIOS[0]
-    ctl, data = deciders[name]
+    ctl, data, ctl_float = deciders[name]
     n = ctl._layouts["params"].members[member][1]
-    c_ok, step_ok, loader_ok = _decide(ctl, data, member, entry % n, x)
+    c_ok, step_ok, loader_ok = _decide(ctl, data, member, entry % n, x, ctl_float)
     assert c_ok == step_ok == loader_ok, (member, x, c_ok, step_ok, loader_ok)
