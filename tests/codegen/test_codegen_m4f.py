@@ -105,7 +105,10 @@ def test_makefile_m4f_library_check_and_example_on_qemu(gen_dir, tmp_path):  # n
     assert "fxt example (float" in res.stdout and "final position error 0 mm: OK" in res.stdout
 
 
+@pytest.mark.slow
 def test_bench_script_runs(gen_dir, tmp_path):  # noqa: F811
+    """Slow (about three minutes): codegen/bench.py builds and runs every variant's step and mixer under QEMU at
+    -O2 and at -Os, against a baseline build extracted from git."""
     require_m4f()
     import json
     import sys

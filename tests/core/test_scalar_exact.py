@@ -1,4 +1,5 @@
 """Exact (SymPy) identities of the scalar building blocks."""
+import pytest
 import sympy as sp
 
 from fxtsym.core import scalar as S
@@ -18,7 +19,9 @@ def test_tau_is_the_reconstructed_printed_shape_of_5():
     assert _zero(S.tau(x, lam) - printed)
 
 
+@pytest.mark.slow
 def test_phi_is_exact_derivative_of_tau_symbolically():
+    """Slow (about 15 s, 20 s under load): SymPy simplifies d tau/dx - phi to 0 symbolically."""
     assert sp.simplify(sp.diff(S.tau(x, lam), x) - S.phi(x, lam)) == 0
 
 
@@ -31,7 +34,9 @@ def test_phi_equals_11_as_printed():
     assert _zero(S.phi(x, lam) - printed)
 
 
+@pytest.mark.slow
 def test_negative_axis_odd_even():
+    """Slow (about 20 s): SymPy proves tau odd and phi even on the negative axis."""
     # tau is odd and phi even: check the definitions on x < 0 against x > 0
     y = sp.Symbol("y", negative=True)
     assert sp.simplify(S.tau(y, lam) + S.tau(-y, lam)) == 0
