@@ -23,8 +23,8 @@ run: $(STAMP)
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest -q -n auto
 
-# a tier for a quick answer (about a minute): every subpackage's unit tests, without the tests marked
-# slow, qemu, rotorpy or dask (pyproject.toml lists the markers); CI runs the whole suite (make test)
+# a quicker tier (3 min on 2 cores against 9 for the whole suite; the 60 s aim is not reached yet): every
+# subpackage's unit tests, without the tests marked slow, qemu, rotorpy or dask (pyproject.toml lists the markers); CI runs the whole suite (make test)
 test-fast: $(STAMP)
 	$(VENV)/bin/python -m pytest -q -n auto -m "not slow and not qemu and not rotorpy and not dask"
 
